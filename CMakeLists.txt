@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(gdem VERSION 0.1.0 DESCRIPTION "Header-only DEM of dense granular flow under controlled stress"
+        LANGUAGES CXX)
+
+option(GDEM_BUILD_TESTS "Build the doctest unit tests" ${PROJECT_IS_TOP_LEVEL})
+option(GDEM_BUILD_EXAMPLES "Build the examples and the gdem-run driver" ${PROJECT_IS_TOP_LEVEL})
+option(GDEM_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(GDEM_SANITIZE "Build tests and examples with AddressSanitizer + UBSan" OFF)
+option(GDEM_OPENMP "Enable OpenMP threads in the force loop" ON)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)
+
+# ---- the library: header-only INTERFACE target -------------------------------------------------
+add_library(gdem INTERFACE)
+add_library(gdem::gdem ALIAS gdem)
+target_compile_features(gdem INTERFACE cxx_std_20)
+target_include_directories(gdem INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(gdem INTERFACE Eigen3::Eigen Boost::headers)
+set(GDEM_WITH_OPENMP OFF)
+if(GDEM_OPENMP)
+  find_package(OpenMP COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    set(GDEM_WITH_OPENMP ON)
+    target_link_libraries(gdem INTERFACE OpenMP::OpenMP_CXX)
+  endif()
+endif()
+
+# ---- project-internal build settings (not exported) --------------------------------------------
+add_library(gdem_build_flags INTERFACE)
+target_compile_options(gdem_build_flags INTERFACE -Wall -Wextra -Wpedantic -Werror)
+if(GDEM_SANITIZE)
+  target_compile_options(gdem_build_flags INTERFACE -fsanitize=address,undefined
+                                                    -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(gdem_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(GDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GDEM_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(GDEM_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# ---- install and package export ----------------------------------------------------------------
+install(TARGETS gdem EXPORT gdemTargets)
+install(DIRECTORY include/gdem DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT gdemTargets NAMESPACE gdem:: DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/gdem)
+configure_package_config_file(cmake/gdemConfig.cmake.in ${PROJECT_BINARY_DIR}/gdemConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/gdem)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/gdemConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${PROJECT_BINARY_DIR}/gdemConfig.cmake ${PROJECT_BINARY_DIR}/gdemConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/gdem)

@@ -1,0 +1,50 @@
+// gdem/contact/frictionless.hpp — frictionless Hookean spring-dashpot (THEORY.md section 2).
+//
+// F_n = kn delta - gamma_n me (v_ij . n), force on i F_n n; no tangential force, no torque and
+// no history (the kernel skips spins and history storage for this law).
+// Parameters: kn [force/length], gamma_n [1/time] (multiplied by the pair's effective mass).
+#pragma once
+
+#include "gdem/contact/concepts.hpp"
+
+#include <cmath>
+
+namespace gdem {
+
+/// Frictionless Hookean spring-dashpot: mu_s = 0, no tangential force, no history, no torque.
+template <scalar T = double>
+struct frictionless {
+  using scalar_type = T;
+  using history_type = no_history;
+  static constexpr bool has_history = false;
+  static constexpr bool needs_spin = false;
+  static constexpr const char* name = "frictionless";
+
+  struct params {
+    T kn = 1;
+    T gamma_n = 0;
+  };
+
+  frictionless() = default;
+  explicit frictionless(const params& p) : p_(p) {
+    detail::require(p.kn > T(0), "contact.kn", "normal stiffness must be > 0");
+    detail::require(p.gamma_n >= T(0), "contact.gamma_n", "normal damping rate must be >= 0");
+  }
+  [[nodiscard]] const params& parameters() const noexcept { return p_; }
+
+  contact_result<T> evaluate(const contact_geometry<T>& g, history_type&, T) const noexcept {
+    const T fn = p_.kn * g.delta - p_.gamma_n * g.meff * g.vij.dot(g.n);
+    return {fn * g.n, vec3<T>::Zero(), vec3<T>::Zero(), fn};
+  }
+  [[nodiscard]] T energy(const contact_geometry<T>& g, const history_type&) const noexcept {
+    return T(0.5) * p_.kn * g.delta * g.delta;
+  }
+  static bool is_active(const history_type&) noexcept { return false; }
+  static history_type reversed(const history_type& h) noexcept { return h; }
+  [[nodiscard]] T max_frequency(T me_min, T) const noexcept { return std::sqrt(p_.kn / me_min); }
+
+private:
+  params p_{};
+};
+
+} // namespace gdem

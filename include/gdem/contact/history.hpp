@@ -1,0 +1,106 @@
+// gdem/contact/history.hpp — per-contact history beside the neighbour list.
+//
+// Histories live in list order (one slot per listed pair), so the force loop reads and writes them
+// sequentially with no look-up. The history belongs to the unordered pair of particle *ids*
+// (THEORY.md section 2): at a rebuild the active histories are saved in a canonical orientation
+// (lower id first; reversed when the pair was evaluated the other way round) into a compressed
+// table indexed by the lower id, then copied into the new list's slots, reversed where the new list
+// orders the pair the other way. The cost is O(N + contacts) per rebuild and nothing per step;
+// histories survive rebuilds, flips and particle reordering.
+#pragma once
+
+#include "gdem/contact/concepts.hpp"
+#include "gdem/neighbour/concepts.hpp"
+
+#include <vector>
+
+namespace gdem {
+
+template <class Law>
+class contact_history {
+public:
+  using history_type = typename Law::history_type;
+
+  [[nodiscard]] std::vector<history_type>& values() noexcept { return h_; }
+  [[nodiscard]] const std::vector<history_type>& values() const noexcept { return h_; }
+
+  /// Save the active histories of `pairs` (indices into `ids`) by particle id.
+  void save(const pair_vector& pairs, const std::vector<particle_id>& ids) {
+    if constexpr (!Law::has_history) {
+      (void)pairs, (void)ids;
+    } else {
+      particle_id max_id = 0;
+      for (auto id : ids)
+        max_id = std::max(max_id, id);
+      start_.assign(static_cast<std::size_t>(max_id) + 2, 0);
+      std::size_t active = 0;
+      for (std::size_t k = 0; k < pairs.size() && k < h_.size(); ++k)
+        if (Law::is_active(h_[k])) {
+          const particle_id a = std::min(ids[pairs[k].i], ids[pairs[k].j]);
+          ++start_[static_cast<std::size_t>(a) + 1];
+          ++active;
+        }
+      for (std::size_t a = 0; a + 1 < start_.size(); ++a)
+        start_[a + 1] += start_[a];
+      partner_.resize(active);
+      saved_.resize(active);
+      auto fill = start_;
+      for (std::size_t k = 0; k < pairs.size() && k < h_.size(); ++k)
+        if (Law::is_active(h_[k])) {
+          const particle_id idi = ids[pairs[k].i], idj = ids[pairs[k].j];
+          const bool canonical = idi < idj;
+          const particle_id a = canonical ? idi : idj;
+          const std::size_t slot = fill[a]++;
+          partner_[slot] = canonical ? idj : idi;
+          saved_[slot] = canonical ? h_[k] : Law::reversed(h_[k]);
+        }
+      have_saved_ = true;
+    }
+  }
+
+  /// Resize to `pairs` and restore saved histories (zero for new contacts).
+  void restore(const pair_vector& pairs, const std::vector<particle_id>& ids) {
+    h_.assign(pairs.size(), zero());
+    if constexpr (Law::has_history) {
+      if (!have_saved_)
+        return;
+      for (std::size_t k = 0; k < pairs.size(); ++k) {
+        const particle_id idi = ids[pairs[k].i], idj = ids[pairs[k].j];
+        const bool canonical = idi < idj;
+        const particle_id a = canonical ? idi : idj, b = canonical ? idj : idi;
+        if (static_cast<std::size_t>(a) + 1 >= start_.size())
+          continue;
+        for (std::size_t q = start_[a]; q < start_[a + 1]; ++q)
+          if (partner_[q] == b) {
+            h_[k] = canonical ? saved_[q] : Law::reversed(saved_[q]);
+            break;
+          }
+      }
+    }
+  }
+
+  /// Number of pairs with an active history.
+  [[nodiscard]] std::size_t active_count() const {
+    std::size_t n = 0;
+    for (const auto& h : h_)
+      n += Law::is_active(h) ? 1 : 0;
+    return n;
+  }
+
+  /// The history of a fresh contact.
+  static history_type zero() {
+    if constexpr (requires { history_type::Zero(); })
+      return history_type::Zero();
+    else
+      return history_type{};
+  }
+
+private:
+  std::vector<history_type> h_;
+  std::vector<std::size_t> start_;
+  std::vector<particle_id> partner_;
+  std::vector<history_type> saved_;
+  bool have_saved_ = false;
+};
+
+} // namespace gdem

@@ -1,0 +1,365 @@
+// gdem/core/simulation.hpp — composes a contact law, an ensemble and a neighbour strategy into the
+// time-reversible step of THEORY.md section 4 ("Integrator", LAMMPS FixNH ordering).
+//
+//   half-kick the cell momentum (ensemble) with the current internal stress;
+//   v' <- exp(-(L + [MTK] tr L/(3N) I) dt/2) v';  v' += dt/2 f/m;  w += dt/2 t/I;
+//   s += dt H_mid^-1 v',  H_mid = exp(L dt/2) H;   H <- exp(L dt) H;  flips;  wrap s;
+//   forces, torques and contact virial in one fused pass over the pair list (affine term L r_ij);
+//   v' += dt/2 f/m;  w += dt/2 t/I;  v' <- exp(...) v';  internal stress;  half-kick the cell.
+// With a fixed cell (L = 0) this is velocity Verlet with rotations (NVE).
+//
+// Internal stress (THEORY.md section 4), compressive positive, symmetrised:
+//   sigma_int = (1/V) [ sum_contacts r_ij (x) f_ij + sum_i m_i v'_i (x) v'_i ].
+// Errors: invalid parameters throw parameter_error naming the parameter; a step that would leave
+// the cell too thin for the neighbour cutoff throws simulation_error *before* changing the state.
+#pragma once
+
+#include "gdem/contact/concepts.hpp"
+#include "gdem/contact/history.hpp"
+#include "gdem/core/cell.hpp"
+#include "gdem/core/linalg.hpp"
+#include "gdem/core/particles.hpp"
+#include "gdem/ensemble/concepts.hpp"
+#include "gdem/neighbour/concepts.hpp"
+
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <utility>
+
+namespace gdem {
+
+/// Integrator settings.
+template <scalar T>
+struct step_options {
+  T dt = T(0);                ///< time step [sqrt(m/kn)]
+  T flip_threshold = T(0.6);  ///< flip when |tilt| exceeds this fraction of its length
+  bool flips = true;          ///< lattice reduction on (keep the cell reduced in unbounded shear)
+  T max_dt_omega = T(0.5);    ///< reject dt * omega_max above this (Verlet is unstable at 2)
+};
+
+template <contact_law Law, ensemble Ensemble, neighbour_strategy Neighbour>
+  requires std::same_as<typename Law::scalar_type, typename Ensemble::scalar_type> &&
+           std::same_as<typename Law::scalar_type, typename Neighbour::scalar_type>
+class simulation {
+public:
+  using scalar_type = typename Law::scalar_type;
+  using T = scalar_type;
+  using law_type = Law;
+  using ensemble_type = Ensemble;
+  using neighbour_type = Neighbour;
+
+  simulation(particles<T> p, triclinic_cell<T> cell, Law law, Ensemble ens, Neighbour nb,
+             step_options<T> opt)
+      : p_(std::move(p)), cell_(std::move(cell)), law_(std::move(law)), ens_(std::move(ens)),
+        nb_(std::move(nb)), opt_(opt) {
+    validate();
+    force_rebuild_ = true;
+    compute_forces();
+    compute_stress();
+  }
+
+  simulation(particles<T> p, triclinic_cell<T> cell, Law law, Ensemble ens, Neighbour nb, T dt)
+      : simulation(std::move(p), std::move(cell), std::move(law), std::move(ens), std::move(nb),
+                   step_options<T>{.dt = dt}) {}
+
+  // ---- stepping ---------------------------------------------------------------------------------
+  void step() {
+    const T dt = opt_.dt, h = T(0.5) * dt;
+    const Ensemble ens_before = ens_;
+    ens_.half_kick(context(h));
+    const mat3<T> l = ens_.velocity_gradient();
+    const bool moving = !l.isZero(T(0));
+    mat3<T> h_new = cell_.h();
+    if (moving) {
+      h_new = expm<T>(l * dt) * cell_.h();
+      h_new(1, 0) = h_new(2, 0) = h_new(2, 1) = T(0);
+      if (!cell_fits(h_new)) {
+        ens_ = ens_before; // nothing changed: the state is the last good one
+        std::ostringstream os;
+        os << "cell collapse at step " << steps_ << ": the smallest perpendicular width would fall to "
+           << min_width_after_reduction(h_new) << ", below 2 (cutoff + skin) = "
+           << T(2) * (cutoff_ + nb_.skin()) << "; the state is left at the last good step";
+        throw simulation_error(os.str());
+      }
+    }
+    mat3<T> scale = mat3<T>::Identity();
+    if (moving) {
+      mat3<T> a = l;
+      if (ens_.mtk())
+        a.diagonal().array() += l.trace() / T(3 * p_.size());
+      scale = expm<T>(-a * h);
+    }
+    const std::size_t n = p_.size();
+    const mat3<T> hmid_inv = moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (moving)
+        p_.v[i] = scale * p_.v[i];
+      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+      if constexpr (Law::needs_spin)
+        p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+      p_.s[i] += dt * (hmid_inv * p_.v[i]);
+    }
+    if (moving) {
+      cell_.set_h(h_new);
+      if (opt_.flips && cell_.needs_flip(opt_.flip_threshold))
+        flip();
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      p_.s[i] = triclinic_cell<T>::wrap(p_.s[i]);
+    compute_forces();
+    for (std::size_t i = 0; i < n; ++i) {
+      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+      if constexpr (Law::needs_spin)
+        p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+      if (moving)
+        p_.v[i] = scale * p_.v[i];
+    }
+    compute_stress();
+    ens_.half_kick(context(h));
+    ++steps_;
+    time_ += dt;
+  }
+
+  void run(std::uint64_t nsteps) {
+    for (std::uint64_t k = 0; k < nsteps; ++k)
+      step();
+  }
+
+  /// Lattice reduction now (THEORY.md section 3): positions do not move, lists are rebuilt.
+  bool flip() {
+    const int_mat3 m = cell_.reduce();
+    if (m == int_mat3::Identity())
+      return false;
+    const int_mat3 m_inv = unimodular_inverse(m);
+    for (auto& s : p_.s)
+      s = triclinic_cell<T>::apply_flip_to_reduced(m_inv, s);
+    force_rebuild_ = true;
+    ++flips_;
+    return true;
+  }
+
+  /// Reorder particles (new slot k holds old particle order[k]); histories follow particle ids.
+  void reorder(const std::vector<std::size_t>& order) {
+    history_.save(pairs_, p_.id);
+    saved_pending_ = true;
+    p_.permute(order);
+    force_rebuild_ = true;
+    compute_forces();
+    compute_stress();
+  }
+
+  /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
+  /// `history_dt` is the time over which tangential springs advance (the step; 0 freezes them,
+  /// as the Boost.odeint adaptor needs).
+  void compute_forces() { compute_forces(opt_.dt); }
+  void compute_forces(T history_dt) {
+    if (nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_)) {
+      if (!saved_pending_)
+        history_.save(pairs_, p_.id);
+      pairs_.swap(scratch_pairs_);
+      history_.restore(pairs_, p_.id);
+      saved_pending_ = false;
+    }
+    force_rebuild_ = false;
+    const std::size_t n = p_.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      p_.f[i].setZero();
+      p_.torque[i].setZero();
+    }
+    const mat3<T> l = ens_.velocity_gradient();
+    const mat3<T>& hm = cell_.h();
+    auto& hist = history_.values();
+    mat3<T> virial = mat3<T>::Zero();
+    std::size_t touching = 0, bearing = 0;
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::uint32_t i = pairs_[k].i, j = pairs_[k].j;
+      const vec3<T> r = hm * triclinic_cell<T>::min_image_reduced(p_.s[i], p_.s[j]);
+      const T d2 = r.squaredNorm();
+      const T rsum = p_.radius[i] + p_.radius[j];
+      if (d2 >= rsum * rsum) {
+        if constexpr (Law::has_history)
+          hist[k].setZero();
+        continue;
+      }
+      const T dist = std::sqrt(d2);
+      contact_geometry<T> g;
+      g.n = r / dist;
+      g.dist = dist;
+      g.delta = rsum - dist;
+      g.ri = p_.radius[i];
+      g.rj = p_.radius[j];
+      g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
+      g.vij = p_.v[i] - p_.v[j] + l * r;
+      if constexpr (Law::needs_spin) {
+        g.wi = p_.w[i];
+        g.wj = p_.w[j];
+      }
+      const contact_result<T> c = law_.evaluate(g, hist[k], history_dt);
+      p_.f[i] += c.force_i;
+      p_.f[j] -= c.force_i;
+      if constexpr (Law::needs_spin) {
+        p_.torque[i] += c.torque_i;
+        p_.torque[j] += c.torque_j;
+      }
+      virial.noalias() += r * c.force_i.transpose();
+      ++touching;
+      bearing += c.normal_force > T(0) ? 1 : 0;
+    }
+    virial_ = virial;
+    contacts_ = touching;
+    force_bearing_ = bearing;
+  }
+
+  // ---- observables ------------------------------------------------------------------------------
+  [[nodiscard]] const particles<T>& state() const noexcept { return p_; }
+  /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
+  [[nodiscard]] particles<T>& state() noexcept { return p_; }
+  void refresh() {
+    force_rebuild_ = true;
+    compute_forces();
+    compute_stress();
+  }
+  [[nodiscard]] const triclinic_cell<T>& cell() const noexcept { return cell_; }
+  [[nodiscard]] const Law& law() const noexcept { return law_; }
+  [[nodiscard]] Ensemble& ensemble() noexcept { return ens_; }
+  [[nodiscard]] const Ensemble& ensemble() const noexcept { return ens_; }
+  [[nodiscard]] const Neighbour& neighbour() const noexcept { return nb_; }
+  [[nodiscard]] const pair_vector& pairs() const noexcept { return pairs_; }
+  [[nodiscard]] const contact_history<Law>& history() const noexcept { return history_; }
+  [[nodiscard]] const step_options<T>& options() const noexcept { return opt_; }
+  [[nodiscard]] T dt() const noexcept { return opt_.dt; }
+  [[nodiscard]] T time() const noexcept { return time_; }
+  [[nodiscard]] std::uint64_t step_count() const noexcept { return steps_; }
+  [[nodiscard]] std::size_t flip_count() const noexcept { return flips_; }
+  [[nodiscard]] T contact_cutoff() const noexcept { return cutoff_; }
+  /// Touching pairs (overlap > 0) and force-bearing ones (F_n > 0) at the last force evaluation.
+  [[nodiscard]] std::size_t contact_count() const noexcept { return contacts_; }
+  [[nodiscard]] std::size_t force_bearing_count() const noexcept { return force_bearing_; }
+  /// sum over contacts of r_ij (x) f_ij (not divided by V, not symmetrised).
+  [[nodiscard]] const mat3<T>& contact_virial() const noexcept { return virial_; }
+  /// sum_i m_i v'_i (x) v'_i.
+  [[nodiscard]] mat3<T> kinetic_tensor() const {
+    mat3<T> k = mat3<T>::Zero();
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      k.noalias() += p_.mass[i] * p_.v[i] * p_.v[i].transpose();
+    return k;
+  }
+  /// Internal stress at the end of the last step (compressive positive, symmetrised).
+  [[nodiscard]] const mat3<T>& stress() const noexcept { return sigma_; }
+  [[nodiscard]] T pressure() const noexcept { return sigma_.trace() / T(3); }
+
+  [[nodiscard]] T translational_energy() const {
+    T e = 0;
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      e += T(0.5) * p_.mass[i] * p_.v[i].squaredNorm();
+    return e;
+  }
+  [[nodiscard]] T rotational_energy() const {
+    T e = 0;
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      e += T(0.5) * p_.inertia[i] * p_.w[i].squaredNorm();
+    return e;
+  }
+  /// Elastic energy stored in the contacts (current positions and histories).
+  [[nodiscard]] T potential_energy() const {
+    T e = 0;
+    const auto& hist = history_.values();
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::uint32_t i = pairs_[k].i, j = pairs_[k].j;
+      const vec3<T> r = cell_.min_image(p_.s[i], p_.s[j]);
+      const T rsum = p_.radius[i] + p_.radius[j];
+      const T dist = r.norm();
+      if (dist >= rsum)
+        continue;
+      contact_geometry<T> g{};
+      g.n = r / dist;
+      g.dist = dist;
+      g.delta = rsum - dist;
+      g.ri = p_.radius[i];
+      g.rj = p_.radius[j];
+      if constexpr (Law::has_history)
+        e += law_.energy(g, hist[k]);
+      else
+        e += law_.energy(g, contact_history<Law>::zero());
+    }
+    return e;
+  }
+  /// Total energy of the particles (kinetic + rotational + elastic).
+  [[nodiscard]] T energy() const {
+    return translational_energy() + rotational_energy() + potential_energy();
+  }
+  /// Extended energy: particle energy + the ensemble's cell terms (THEORY.md section 4).
+  [[nodiscard]] T extended_energy() const { return energy() + ens_.cell_energy(cell_); }
+  /// sum_i m_i v'_i.
+  [[nodiscard]] vec3<T> momentum() const {
+    vec3<T> m = vec3<T>::Zero();
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      m += p_.mass[i] * p_.v[i];
+    return m;
+  }
+  [[nodiscard]] T solid_volume_fraction() const { return p_.total_solid_volume() / cell_.volume(); }
+
+private:
+  void validate() {
+    const std::size_t n = p_.size();
+    detail::require(n >= 1, "system.particles", "need at least one particle");
+    detail::require(opt_.dt > T(0), "run.dt", "time step must be > 0");
+    detail::require(opt_.flip_threshold >= T(0.5) && opt_.flip_threshold < T(1),
+                    "run.flip_threshold", "must be in [0.5, 1)");
+    for (std::size_t i = 0; i < n; ++i)
+      detail::require(p_.mass[i] > T(0), "particle.mass", "must be > 0");
+    cutoff_ = T(2) * p_.max_radius();
+    cell_.check_cutoff(cutoff_ + nb_.skin(), "neighbour.cutoff");
+    // Fastest contact mode: the lightest possible pair (THEORY.md section 1).
+    const T m_min = p_.min_mass();
+    const T r_max = p_.max_radius();
+    const T omega = law_.max_frequency(m_min / T(2), r_max / T(2));
+    if (opt_.dt * omega > opt_.max_dt_omega) {
+      std::ostringstream os;
+      os << "time step " << opt_.dt << " is too large for the fastest contact mode (omega_max = "
+         << omega << " for the lightest pair, tangential with rotation); need dt <= "
+         << opt_.max_dt_omega / omega << " (dt * omega_max <= " << opt_.max_dt_omega << ")";
+      throw parameter_error("run.dt", os.str());
+    }
+  }
+
+  [[nodiscard]] T min_width_after_reduction(const mat3<T>& h) const {
+    triclinic_cell<T> trial(h);
+    if (opt_.flips)
+      trial.reduce();
+    return trial.min_width();
+  }
+  [[nodiscard]] bool cell_fits(const mat3<T>& h) const {
+    if (!(h.allFinite() && h(0, 0) > T(0) && h(1, 1) > T(0) && h(2, 2) > T(0)))
+      return false;
+    return min_width_after_reduction(h) > T(2) * (cutoff_ + nb_.skin());
+  }
+
+  ensemble_context<T> context(T h) {
+    kinetic2_ = T(2) * translational_energy();
+    return {cell_, sigma_, kinetic2_, p_.size(), h};
+  }
+
+  void compute_stress() { sigma_ = sym<T>(virial_ + kinetic_tensor()) / cell_.volume(); }
+
+  particles<T> p_;
+  triclinic_cell<T> cell_;
+  Law law_;
+  Ensemble ens_;
+  Neighbour nb_;
+  step_options<T> opt_;
+  pair_vector pairs_, scratch_pairs_;
+  contact_history<Law> history_;
+  bool force_rebuild_ = true;
+  bool saved_pending_ = false;
+  T cutoff_ = 0;
+  mat3<T> virial_ = mat3<T>::Zero();
+  mat3<T> sigma_ = mat3<T>::Zero();
+  T kinetic2_ = 0;
+  std::size_t contacts_ = 0, force_bearing_ = 0, flips_ = 0;
+  std::uint64_t steps_ = 0;
+  T time_ = 0;
+};
+
+} // namespace gdem

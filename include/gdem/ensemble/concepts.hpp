@@ -1,0 +1,41 @@
+// gdem/ensemble/concepts.hpp — the Ensemble concept: a rule for how the cell moves.
+//
+// The integrator (gdem/core/simulation.hpp; THEORY.md section 4, "Integrator") calls
+//   half_kick(ctx)          twice per step, with the internal stress of the current state
+//                           (stress ensembles advance the cell momentum P_g by dt/2; prescribed-rate
+//                           ensembles do nothing);
+//   velocity_gradient()     L used for the -L p terms, the drift H <- exp(L dt) H and the affine
+//                           term L r_ij of the contact relative velocity;
+//   mtk()                   whether the MTK pair of terms is active (particles: -(tr L / 3N) p);
+//   cell_energy(cell)       the cell's contribution to the extended energy
+//                           (tr(P_g^T P_g) / (2 W_g) + p_ext V; zero for prescribed cells);
+//   check(cell, ...)        a health check after each step (throws simulation_error).
+#pragma once
+
+#include "gdem/core/cell.hpp"
+
+#include <concepts>
+
+namespace gdem {
+
+/// What an ensemble may read at a half kick.
+template <scalar T>
+struct ensemble_context {
+  const triclinic_cell<T>& cell;
+  const mat3<T>& sigma_int; ///< internal stress (compressive positive, symmetrised)
+  T kinetic2;               ///< sum_i m_i |v'_i|^2 (twice the peculiar kinetic energy)
+  std::size_t n;            ///< number of particles
+  T dt_half;                ///< dt / 2
+};
+
+template <class E>
+concept ensemble = requires(E e, const E& ce, const ensemble_context<typename E::scalar_type>& ctx,
+                            const triclinic_cell<typename E::scalar_type>& c) {
+  typename E::scalar_type;
+  { e.half_kick(ctx) };
+  { ce.velocity_gradient() } -> std::convertible_to<mat3<typename E::scalar_type>>;
+  { ce.mtk() } -> std::convertible_to<bool>;
+  { ce.cell_energy(c) } -> std::convertible_to<typename E::scalar_type>;
+};
+
+} // namespace gdem

@@ -1,0 +1,20 @@
+// gdem/ensemble/fixed_cell.hpp — the cell does not move (NVE; THEORY.md section 4 table).
+//
+// L = 0: particles follow plain velocity Verlet with rotations. For tests and preparation.
+#pragma once
+
+#include "gdem/ensemble/concepts.hpp"
+
+namespace gdem {
+
+template <scalar T = double>
+struct fixed_cell {
+  using scalar_type = T;
+  static constexpr const char* name = "fixed_cell";
+  void half_kick(const ensemble_context<T>&) noexcept {}
+  [[nodiscard]] mat3<T> velocity_gradient() const noexcept { return mat3<T>::Zero(); }
+  [[nodiscard]] bool mtk() const noexcept { return false; }
+  [[nodiscard]] T cell_energy(const triclinic_cell<T>&) const noexcept { return T(0); }
+};
+
+} // namespace gdem

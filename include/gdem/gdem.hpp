@@ -1,0 +1,23 @@
+// gdem/gdem.hpp — umbrella header: the whole public library.
+#pragma once
+
+#include "gdem/contact/concepts.hpp"
+#include "gdem/contact/frictionless.hpp"
+#include "gdem/contact/hertz_mindlin.hpp"
+#include "gdem/contact/history.hpp"
+#include "gdem/contact/hooke.hpp"
+#include "gdem/core/cell.hpp"
+#include "gdem/core/initial_state.hpp"
+#include "gdem/core/linalg.hpp"
+#include "gdem/core/particles.hpp"
+#include "gdem/core/simulation.hpp"
+#include "gdem/core/types.hpp"
+#include "gdem/ensemble/concepts.hpp"
+#include "gdem/ensemble/fixed_cell.hpp"
+#include "gdem/neighbour/all_pairs.hpp"
+#include "gdem/neighbour/concepts.hpp"
+#include "gdem/neighbour/linked_cells.hpp"
+#include "gdem/neighbour/verlet_list.hpp"
+#include "gdem/version.hpp"
+#include "gdem/integrate/odeint_adaptor.hpp"
+#include "gdem/measure/collision.hpp"

@@ -1,0 +1,38 @@
+// gdem/neighbour/concepts.hpp — the NeighbourStrategy concept and the half pair list.
+//
+// A neighbour strategy produces a half list (each unordered pair once, Newton's third law applied
+// by the force loop) of particle index pairs that may touch. `update` is called once per step
+// after the particles moved; it decides whether to rebuild and returns true if it did (the
+// simulation then remaps contact histories by particle id). `force_rebuild` is set after flips and
+// reordering. The list must contain every pair with |r_ij| < contact_cutoff (minimum image); it
+// may contain more (a Verlet skin).
+#pragma once
+
+#include "gdem/core/cell.hpp"
+#include "gdem/core/particles.hpp"
+
+#include <concepts>
+#include <cstdint>
+#include <vector>
+
+namespace gdem {
+
+struct index_pair {
+  std::uint32_t i, j;
+  friend constexpr bool operator==(index_pair, index_pair) noexcept = default;
+};
+
+using pair_vector = std::vector<index_pair>;
+
+template <class S>
+concept neighbour_strategy =
+    requires(S s, const particles<typename S::scalar_type>& p,
+             const triclinic_cell<typename S::scalar_type>& c, typename S::scalar_type cutoff,
+             bool force, pair_vector& out) {
+      typename S::scalar_type;
+      { s.update(p, c, cutoff, force, out) } -> std::same_as<bool>;
+      { s.rebuild_count() } -> std::convertible_to<std::size_t>;
+      { s.skin() } -> std::convertible_to<typename S::scalar_type>;
+    };
+
+} // namespace gdem

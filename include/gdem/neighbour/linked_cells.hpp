@@ -1,0 +1,125 @@
+// gdem/neighbour/linked_cells.hpp — binning in reduced coordinates, rebuilt every step.
+//
+// Bins are boxes in s-space; along lattice direction k there are nb_k = floor(width_k / r_c) bins,
+// so the perpendicular distance between bin faces is >= r_c. For |r_ij| < r_c the reduced
+// separation obeys |ds_k| = |(H^-1 r_ij)_k| <= |r_ij| / width_k < 1/nb_k: partners lie in the same
+// or an adjacent bin (with periodic wrap). Valid for any cell with r_c below half the smallest
+// width, however tilted (THEORY.md section 3). With fewer than three bins along a direction the
+// stencil is deduplicated, so each pair of bins, and hence each pair, is visited once.
+#pragma once
+
+#include "gdem/neighbour/concepts.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace gdem {
+namespace detail {
+
+template <scalar T>
+class cell_binning {
+public:
+  /// Bin the particles and append every pair with minimum-image distance < rc to `out`.
+  void build_pairs(const particles<T>& p, const triclinic_cell<T>& c, T rc, pair_vector& out) {
+    out.clear();
+    bin(p, c, rc);
+    const T rc2 = rc * rc;
+    const int nbins = nb_[0] * nb_[1] * nb_[2];
+    for (int a = 0; a < nbins; ++a) {
+      const int ax = a % nb_[0], ay = (a / nb_[0]) % nb_[1], az = a / (nb_[0] * nb_[1]);
+      // Unique neighbour bins of a (including a itself).
+      std::array<int, 27> nbrs{};
+      int count = 0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int bx = (ax + dx + nb_[0]) % nb_[0];
+            const int by = (ay + dy + nb_[1]) % nb_[1];
+            const int bz = (az + dz + nb_[2]) % nb_[2];
+            const int b = bx + nb_[0] * (by + nb_[1] * bz);
+            if (b < a)
+              continue; // each unordered pair of bins once
+            if (std::find(nbrs.begin(), nbrs.begin() + count, b) == nbrs.begin() + count)
+              nbrs[static_cast<std::size_t>(count++)] = b;
+          }
+      const std::uint32_t a0 = start_[static_cast<std::size_t>(a)];
+      const std::uint32_t a1 = start_[static_cast<std::size_t>(a) + 1];
+      for (int q = 0; q < count; ++q) {
+        const int b = nbrs[static_cast<std::size_t>(q)];
+        const std::uint32_t b1 = start_[static_cast<std::size_t>(b) + 1];
+        for (std::uint32_t ia = a0; ia < a1; ++ia) {
+          const std::uint32_t i = items_[ia];
+          const std::uint32_t jb0 = (b == a) ? ia + 1 : start_[static_cast<std::size_t>(b)];
+          for (std::uint32_t jb = jb0; jb < b1; ++jb) {
+            const std::uint32_t j = items_[jb];
+            if (c.min_image(p.s[i], p.s[j]).squaredNorm() < rc2)
+              out.push_back(i < j ? index_pair{i, j} : index_pair{j, i});
+          }
+        }
+      }
+    }
+  }
+
+  [[nodiscard]] std::array<int, 3> bins() const noexcept { return nb_; }
+
+private:
+  void bin(const particles<T>& p, const triclinic_cell<T>& c, T rc) {
+    const std::size_t n = p.size();
+    // Cap the bin count at ~ N so very dilute cells do not allocate huge empty grids.
+    for (int k = 0; k < 3; ++k) {
+      const T w = c.width(k);
+      nb_[static_cast<std::size_t>(k)] = std::max(1, static_cast<int>(std::floor(w / rc)));
+    }
+    while (static_cast<std::size_t>(nb_[0]) * nb_[1] * nb_[2] > 2 * n + 27) {
+      auto it = std::max_element(nb_.begin(), nb_.end());
+      *it = std::max(1, *it / 2);
+    }
+    const auto nbins = static_cast<std::size_t>(nb_[0] * nb_[1] * nb_[2]);
+    start_.assign(nbins + 1, 0);
+    bin_of_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      int idx[3];
+      for (int k = 0; k < 3; ++k) {
+        const int nbk = nb_[static_cast<std::size_t>(k)];
+        idx[k] = std::clamp(static_cast<int>(p.s[i][k] * T(nbk)), 0, nbk - 1);
+      }
+      const auto b = static_cast<std::uint32_t>(idx[0] + nb_[0] * (idx[1] + nb_[1] * idx[2]));
+      bin_of_[i] = b;
+      ++start_[b + 1];
+    }
+    for (std::size_t b = 0; b < nbins; ++b)
+      start_[b + 1] += start_[b];
+    items_.resize(n);
+    fill_ = start_;
+    for (std::size_t i = 0; i < n; ++i)
+      items_[fill_[bin_of_[i]]++] = static_cast<std::uint32_t>(i);
+  }
+
+  std::array<int, 3> nb_{1, 1, 1};
+  std::vector<std::uint32_t> start_, fill_, items_, bin_of_;
+};
+
+} // namespace detail
+
+template <scalar T = double>
+class linked_cells {
+public:
+  using scalar_type = T;
+  static constexpr const char* name = "linked_cells";
+
+  bool update(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, bool /*force*/,
+              pair_vector& out) {
+    binning_.build_pairs(p, c, cutoff, out);
+    ++rebuilds_;
+    return true;
+  }
+  [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }
+  [[nodiscard]] T skin() const noexcept { return T(0); }
+
+private:
+  detail::cell_binning<T> binning_;
+  std::size_t rebuilds_ = 0;
+};
+
+} // namespace gdem

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Build gdem from scratch and run its tests.
+#   bash scripts/test.sh              Release build: all tests, then install + downstream check
+#   bash scripts/test.sh --sanitize   Debug build (-O1) with AddressSanitizer + UBSan: all tests
+# Installs missing Debian packages first (scripts/deps.sh). Build trees go to build/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/deps.sh
+jobs=$(nproc)
+if [ "${1:-}" = "--sanitize" ]; then
+  b=build/sanitize
+  cmake -S . -B $b -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DGDEM_SANITIZE=ON \
+        -DGDEM_BUILD_BENCHMARKS=OFF -DGDEM_BUILD_EXAMPLES=ON
+  cmake --build $b -j"$jobs"
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir $b --output-on-failure -j"$jobs"
+  exit 0
+fi
+b=build/release
+cmake -S . -B $b -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$PWD/build/install"
+cmake --build $b -j"$jobs"
+ctest --test-dir $b --output-on-failure -j"$jobs"
+# The installed package works for a downstream project: find_package(gdem) + gdem::gdem.
+cmake --install $b >/dev/null
+d=build/downstream
+rm -rf $d
+cmake -S tests/downstream -B $d -DCMAKE_PREFIX_PATH="$PWD/build/install" >/dev/null
+cmake --build $d -j"$jobs" >/dev/null
+"$d/downstream_check"
