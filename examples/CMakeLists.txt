@@ -4,3 +4,8 @@ function(gdem_add_example name dir)
 endfunction()
 
 gdem_add_example(two_spheres 01_two_spheres)
+
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+add_executable(gdem-run gdem_run/main.cpp gdem_run/dispatch_hooke.cpp
+                        gdem_run/dispatch_frictionless.cpp gdem_run/dispatch_hertz_mindlin.cpp)
+target_link_libraries(gdem-run PRIVATE gdem::gdem Boost::program_options gdem_build_flags)

@@ -21,3 +21,7 @@
 #include "gdem/version.hpp"
 #include "gdem/integrate/odeint_adaptor.hpp"
 #include "gdem/measure/collision.hpp"
+#include "gdem/ensemble/constant_stress.hpp"
+#include "gdem/ensemble/constant_volume.hpp"
+#include "gdem/ensemble/per_component_stress.hpp"
+#include "gdem/ensemble/pressure_shear_rate.hpp"

@@ -38,6 +38,22 @@ struct step_options {
   T max_dt_omega = T(0.5);    ///< reject dt * omega_max above this (Verlet is unstable at 2)
 };
 
+/// Throws parameter_error("run.dt") unless dt * omega_max <= max_dt_omega, with omega_max the
+/// fastest contact mode of the lightest possible pair (THEORY.md section 1).
+template <contact_law Law>
+void check_time_step(const Law& law, const particles<typename Law::scalar_type>& p,
+                     typename Law::scalar_type dt, typename Law::scalar_type max_dt_omega) {
+  using T = typename Law::scalar_type;
+  const T omega = law.max_frequency(p.min_mass() / T(2), p.max_radius() / T(2));
+  if (!(dt * omega <= max_dt_omega)) {
+    std::ostringstream os;
+    os << "time step " << dt << " is too large for the fastest contact mode (omega_max = " << omega
+       << " for the lightest pair, tangential with rotation); need dt <= " << max_dt_omega / omega
+       << " (dt * omega_max <= " << max_dt_omega << ")";
+    throw parameter_error("run.dt", os.str());
+  }
+}
+
 template <contact_law Law, ensemble Ensemble, neighbour_strategy Neighbour>
   requires std::same_as<typename Law::scalar_type, typename Ensemble::scalar_type> &&
            std::same_as<typename Law::scalar_type, typename Neighbour::scalar_type>
@@ -69,6 +85,11 @@ public:
     const Ensemble ens_before = ens_;
     ens_.half_kick(context(h));
     const mat3<T> l = ens_.velocity_gradient();
+    if (!l.allFinite()) {
+      ens_ = ens_before;
+      throw simulation_error("non-finite velocity gradient at step " + std::to_string(steps_) +
+                             "; the state is left at the last good step");
+    }
     const bool moving = !l.isZero(T(0));
     mat3<T> h_new = cell_.h();
     if (moving) {
@@ -221,6 +242,8 @@ public:
     compute_stress();
   }
   [[nodiscard]] const triclinic_cell<T>& cell() const noexcept { return cell_; }
+  /// Make the current cell the reference of the deformation gradient (F = I from now on).
+  void reset_deformation_reference() { cell_.reset(cell_.h()); }
   [[nodiscard]] const Law& law() const noexcept { return law_; }
   [[nodiscard]] Ensemble& ensemble() noexcept { return ens_; }
   [[nodiscard]] const Ensemble& ensemble() const noexcept { return ens_; }
@@ -311,17 +334,7 @@ private:
       detail::require(p_.mass[i] > T(0), "particle.mass", "must be > 0");
     cutoff_ = T(2) * p_.max_radius();
     cell_.check_cutoff(cutoff_ + nb_.skin(), "neighbour.cutoff");
-    // Fastest contact mode: the lightest possible pair (THEORY.md section 1).
-    const T m_min = p_.min_mass();
-    const T r_max = p_.max_radius();
-    const T omega = law_.max_frequency(m_min / T(2), r_max / T(2));
-    if (opt_.dt * omega > opt_.max_dt_omega) {
-      std::ostringstream os;
-      os << "time step " << opt_.dt << " is too large for the fastest contact mode (omega_max = "
-         << omega << " for the lightest pair, tangential with rotation); need dt <= "
-         << opt_.max_dt_omega / omega << " (dt * omega_max <= " << opt_.max_dt_omega << ")";
-      throw parameter_error("run.dt", os.str());
-    }
+    check_time_step(law_, p_, opt_.dt, opt_.max_dt_omega);
   }
 
   [[nodiscard]] T min_width_after_reduction(const mat3<T>& h) const {

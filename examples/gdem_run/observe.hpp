@@ -1,0 +1,85 @@
+// gdem-run: one sample of the run's observables (THEORY.md section 5) and its thermo.csv row.
+#pragma once
+
+#include <gdem/core/linalg.hpp>
+#include <gdem/core/types.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <ostream>
+
+namespace gdem_run {
+
+struct sample {
+  std::uint64_t step = 0;
+  double time = 0;
+  int phase = 0; ///< 0 preparation, 1 production
+  double phi = 0, p = 0;
+  gdem::mat3<double> sigma = gdem::mat3<double>::Zero();
+  gdem::mat3<double> l = gdem::mat3<double>::Zero();
+  gdem::mat3<double> f = gdem::mat3<double>::Identity();
+  double gamma_dot = 0, inertial = 0, mu1 = 0;
+  std::size_t contacts = 0;
+  double z = 0, e_kin = 0;
+  std::size_t flips = 0, rebuilds = 0;
+  double volume = 0;
+};
+
+/// gamma_dot = |D| = sqrt(D:D/2); tau = -sigma:D/(2 gamma_dot); I = gamma_dot a / sqrt(p/rho)
+/// (the paper's inertial number, half of the one built on dv_x/dy).
+template <class Sim>
+sample observe(const Sim& sim, double mean_diameter, double density) {
+  sample s;
+  s.time = sim.time();
+  s.sigma = sim.stress();
+  s.p = s.sigma.trace() / 3.0;
+  s.l = sim.ensemble().velocity_gradient();
+  const gdem::mat3<double> d = gdem::sym<double>(s.l);
+  s.gamma_dot = std::sqrt(0.5 * (d.array() * d.array()).sum());
+  const double tau = s.gamma_dot > 0 ? -(s.sigma.array() * d.array()).sum() / (2 * s.gamma_dot) : 0;
+  s.mu1 = s.p > 0 ? tau / s.p : 0.0;
+  s.inertial = s.p > 0 ? s.gamma_dot * mean_diameter / std::sqrt(s.p / density) : 0.0;
+  s.f = sim.cell().deformation_gradient();
+  s.phi = sim.solid_volume_fraction();
+  s.volume = sim.cell().volume();
+  s.contacts = sim.contact_count();
+  s.z = 2.0 * double(sim.contact_count()) / double(sim.state().size());
+  s.e_kin = sim.translational_energy();
+  s.flips = sim.flip_count();
+  s.rebuilds = sim.neighbour().rebuild_count();
+  return s;
+}
+
+inline void write_header(std::ostream& os) {
+  os << "step,time,phase,phi,p,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,sigma_yz,"
+        "L_xx,L_xy,L_xz,L_yx,L_yy,L_yz,L_zx,L_zy,L_zz,gamma_dot,I,mu1,"
+        "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,Z,E_kin,volume,flips,rebuilds\n";
+}
+
+inline void write_row(std::ostream& os, const sample& s) {
+  char buf[64];
+  auto num = [&](double x) {
+    std::snprintf(buf, sizeof buf, ",%.10g", x);
+    os << buf;
+  };
+  os << s.step;
+  num(s.time);
+  os << ',' << s.phase;
+  num(s.phi);
+  num(s.p);
+  num(s.sigma(0, 0)), num(s.sigma(1, 1)), num(s.sigma(2, 2));
+  num(s.sigma(0, 1)), num(s.sigma(0, 2)), num(s.sigma(1, 2));
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      num(s.l(i, j));
+  num(s.gamma_dot), num(s.inertial), num(s.mu1);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      num(s.f(i, j));
+  os << ',' << s.contacts;
+  num(s.z), num(s.e_kin), num(s.volume);
+  os << ',' << s.flips << ',' << s.rebuilds << '\n';
+}
+
+} // namespace gdem_run
