@@ -21,3 +21,12 @@ gdem_add_test_area(core)
 gdem_add_test_area(ensemble)
 gdem_add_test_area(measure)
 gdem_add_test_area(driver)
+
+# gdem-run command-line behaviour (needs the examples).
+if(GDEM_BUILD_EXAMPLES)
+  add_test(NAME driver_cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/cli_errors.sh
+                                          $<TARGET_FILE:gdem-run>)
+  add_test(NAME driver_cli_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/cli_run.sh
+                                       $<TARGET_FILE:gdem-run>)
+  set_tests_properties(driver_cli_errors driver_cli_run PROPERTIES TIMEOUT 300)
+endif()

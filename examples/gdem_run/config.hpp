@@ -9,6 +9,7 @@
 
 #include <boost/program_options.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -62,9 +63,9 @@ struct config {
 };
 
 inline const std::vector<std::string> contact_laws{"hooke", "frictionless", "hertz_mindlin"};
-inline const std::vector<std::string> ensemble_types{
-    "constant_stress", "per_component_stress", "constant_volume", "pressure_shear_rate",
-    "fixed_cell"};
+inline const std::vector<std::string> ensemble_types{"constant_stress", "per_component_stress",
+                                                     "constant_volume", "pressure_shear_rate",
+                                                     "fixed_cell"};
 inline const std::vector<std::string> neighbour_strategies{"verlet_list", "linked_cells",
                                                            "all_pairs"};
 
@@ -228,10 +229,12 @@ inline bool parse(int argc, const char* const* argv, config& c, std::ostream& he
     // Name the key in our own format: "<key>: <what>".
     std::string what = e.what();
     std::string key;
-    if (const auto* u = dynamic_cast<const po::unknown_option*>(&e))
-      throw gdem::parameter_error(u->get_option_name().substr(
-                                      u->get_option_name().find_first_not_of('-')),
-                                  "unknown key");
+    if (const auto* u = dynamic_cast<const po::unknown_option*>(&e)) {
+      std::string name = u->get_option_name();
+      name = name.substr(std::min(name.size(), name.find_first_not_of('-')));
+      name = name.substr(0, name.find('='));
+      throw gdem::parameter_error(name, "unknown key (see gdem-run --help)");
+    }
     if (const auto* iv = dynamic_cast<const po::invalid_option_value*>(&e))
       key = iv->get_option_name();
     else if (const auto* ic = dynamic_cast<const po::invalid_config_file_syntax*>(&e))

@@ -3,8 +3,8 @@
 
 namespace gdem_run {
 void run_hooke(run_context& ctx) {
-  const auto lever = ctx.cfg.lever_arm == "radius" ? gdem::lever_arm::radius
-                                                   : gdem::lever_arm::proportional;
+  const auto lever =
+      ctx.cfg.lever_arm == "radius" ? gdem::lever_arm::radius : gdem::lever_arm::proportional;
   run_neighbour(ctx, gdem::hooke<T>(gdem::to_hooke_params(ctx.su.cal, lever)));
 }
 } // namespace gdem_run

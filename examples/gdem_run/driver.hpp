@@ -61,8 +61,9 @@ inline setup make_setup(const config& c) {
   s.particles = std::move(p);
   s.cell = std::move(cell);
   const T wg = c.cell_frequency * std::sqrt(c.kn / s.mean_mass);
-  s.cell_mass = c.cell_mass > 0 ? c.cell_mass
-                                : T(c.particles) * c.kn * s.mean_diameter * s.mean_diameter / (wg * wg);
+  s.cell_mass = c.cell_mass > 0
+                    ? c.cell_mass
+                    : T(c.particles) * c.kn * s.mean_diameter * s.mean_diameter / (wg * wg);
   return s;
 }
 
@@ -247,8 +248,8 @@ void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
   const T phi0 = ctx.su.particles.total_solid_volume() / ctx.su.cell.volume();
   // phi(t) = phi0 exp(3 rate t): choose the step count, then the rate that lands exactly.
   const T target = c.volume_fraction;
-  const auto n_comp =
-      static_cast<std::uint64_t>(std::ceil(std::log(target / phi0) / (3 * c.compression_rate * dt)));
+  const auto n_comp = static_cast<std::uint64_t>(
+      std::ceil(std::log(target / phi0) / (3 * c.compression_rate * dt)));
   const T rate = std::log(target / phi0) / (3 * T(n_comp) * dt);
   gdem::simulation prep(ctx.su.particles, ctx.su.cell, law,
                         gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()), nb, dt);

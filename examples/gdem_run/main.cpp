@@ -1,7 +1,8 @@
 // gdem-run — run one state point of the paper's study (or a variant) from an INI config.
 //
-//   gdem-run --config examples/02_stress_controlled_flow/stress_controlled.ini [--section.key=value]
-//   gdem-run --help                      every key with its unit, default and allowed range
+//   gdem-run --config examples/02_stress_controlled_flow/stress_controlled.ini
+//   [--section.key=value] gdem-run --help                      every key with its unit, default and
+//   allowed range
 //
 // Writes into run.output: thermo.csv (one row per sample), run.json (parameters, derived values,
 // units, conventions, status), summary.json (steady means and errors), state_final.txt.
@@ -51,12 +52,24 @@ gdem::io::json parameters_json(const config& c) {
   return j;
 }
 
+void check_law_time_step(const config& c, const setup& su, T limit);
+
 /// Checks that need the built system (time step against the fastest mode, cutoff against the
 /// cell), done before anything is written.
 void validate_system(const config& c, const setup& su) {
   const T cutoff = 2 * su.particles.max_radius() + (c.strategy == "verlet_list" ? c.skin : 0.0);
   su.cell.check_cutoff(cutoff, "neighbour.cutoff");
   const T limit = gdem::step_options<T>{}.max_dt_omega;
+  try {
+    check_law_time_step(c, su, limit);
+  } catch (const gdem::parameter_error& e) {
+    throw gdem::parameter_error("run.dt_over_tc", e.what());
+  }
+  if (c.threads != 1)
+    throw gdem::parameter_error("run.threads", "only 1 thread is supported by this version");
+}
+
+void check_law_time_step(const config& c, const setup& su, T limit) {
   if (c.law == "hooke")
     gdem::check_time_step(gdem::hooke<T>(gdem::to_hooke_params(su.cal)), su.particles, su.cal.dt,
                           limit);
@@ -69,8 +82,6 @@ void validate_system(const config& c, const setup& su) {
     p.kt = su.cal.kt;
     gdem::check_time_step(gdem::hertz_mindlin<T>(p), su.particles, su.cal.dt, limit);
   }
-  if (c.threads != 1)
-    throw gdem::parameter_error("run.threads", "only 1 thread is supported by this version");
 }
 
 } // namespace gdem_run
@@ -122,7 +133,8 @@ int main(int argc, char** argv) {
   conv["stress"] = "pressure-tensor convention: compressive positive, symmetrised; "
                    "sigma = (1/V)[sum r_ij (x) f_ij + sum m v' (x) v']";
   conv["velocity_gradient"] = "L_ij = dv_i/dx_j; simple shear has L_xy = dv_x/dy > 0";
-  conv["shear_stress"] = "tau_ext tension positive: sigma_ext = p_ext I - tau_ext (e_x e_y + e_y e_x)";
+  conv["shear_stress"] =
+      "tau_ext tension positive: sigma_ext = p_ext I - tau_ext (e_x e_y + e_y e_x)";
   conv["gamma_dot"] = "|D| = sqrt(D:D/2) (half of dv_x/dy in simple shear)";
   conv["inertial_number"] = "I = gamma_dot a / sqrt(p/rho) with the paper's gamma_dot = |D|";
   conv["mu1"] = "tau/p with tau = -sigma:D/(2 gamma_dot)";

@@ -41,10 +41,11 @@ public:
     const double el = std::chrono::duration<double>(now - t0_).count();
     const double rate = el > 0 ? double(done) / el : 0.0;
     const double eta = rate > 0 ? double(total_ - std::min(done, total_)) / rate : 0.0;
-    std::fprintf(stderr, "%s[%s] %llu/%llu (%3.0f%%) %8.0f steps/s ETA %s | phi %.4f I %.4g mu1 %.4f%s",
+    std::fprintf(stderr,
+                 "%s[%s] %llu/%llu (%3.0f%%) %8.0f steps/s ETA %s | phi %.4f I %.4g mu1 %.4f%s",
                  live_ ? "\r" : "", phase_.c_str(), static_cast<unsigned long long>(done),
-                 static_cast<unsigned long long>(total_), 100 * frac, rate, format(eta).c_str(), phi,
-                 inertial, mu1, live_ ? "   " : "\n");
+                 static_cast<unsigned long long>(total_), 100 * frac, rate, format(eta).c_str(),
+                 phi, inertial, mu1, live_ ? "   " : "\n");
     std::fflush(stderr);
   }
 

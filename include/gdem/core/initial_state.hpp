@@ -32,7 +32,9 @@ struct packing_options {
 
 namespace detail {
 /// Uniform double in [0,1) from 53 random bits (platform independent).
-inline double uniform01(std::mt19937_64& g) { return static_cast<double>(g() >> 11) * 0x1.0p-53; }
+inline double uniform01(std::mt19937_64& g) {
+  return static_cast<double>(g() >> 11) * 0x1.0p-53;
+}
 } // namespace detail
 
 template <scalar T = double>
@@ -76,7 +78,8 @@ std::pair<particles<T>, triclinic_cell<T>> random_packing(const packing_options<
       for (int dz = -1; dz <= 1 && ok; ++dz)
         for (int dy = -1; dy <= 1 && ok; ++dy)
           for (int dx = -1; dx <= 1 && ok; ++dx) {
-            const int b = (bx + dx + nb) % nb + nb * ((by + dy + nb) % nb + nb * ((bz + dz + nb) % nb));
+            const int b =
+                (bx + dx + nb) % nb + nb * ((by + dy + nb) % nb + nb * ((bz + dz + nb) % nb));
             for (std::uint32_t j : bins[static_cast<std::size_t>(b)]) {
               const T rs = T(0.5) * (d[i] + d[j]);
               if (cell.min_image(s, pos[j]).squaredNorm() < rs * rs) {

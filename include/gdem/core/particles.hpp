@@ -21,11 +21,11 @@ struct particles {
   using scalar_type = T;
   using vec_array = std::vector<vec3<T>, Eigen::aligned_allocator<vec3<T>>>;
 
-  vec_array s;       ///< reduced positions in [0,1)^3
-  vec_array v;       ///< peculiar velocities p/m
-  vec_array w;       ///< angular velocities
-  vec_array f;       ///< forces
-  vec_array torque;  ///< torques
+  vec_array s;      ///< reduced positions in [0,1)^3
+  vec_array v;      ///< peculiar velocities p/m
+  vec_array w;      ///< angular velocities
+  vec_array f;      ///< forces
+  vec_array torque; ///< torques
   std::vector<T> radius, mass, inv_mass, inertia, inv_inertia;
   std::vector<particle_id> id;
 

@@ -32,10 +32,10 @@ namespace gdem {
 /// Integrator settings.
 template <scalar T>
 struct step_options {
-  T dt = T(0);                ///< time step [sqrt(m/kn)]
-  T flip_threshold = T(0.6);  ///< flip when |tilt| exceeds this fraction of its length
-  bool flips = true;          ///< lattice reduction on (keep the cell reduced in unbounded shear)
-  T max_dt_omega = T(0.5);    ///< reject dt * omega_max above this (Verlet is unstable at 2)
+  T dt = T(0);               ///< time step [sqrt(m/kn)]
+  T flip_threshold = T(0.6); ///< flip when |tilt| exceeds this fraction of its length
+  bool flips = true;         ///< lattice reduction on (keep the cell reduced in unbounded shear)
+  T max_dt_omega = T(0.5);   ///< reject dt * omega_max above this (Verlet is unstable at 2)
 };
 
 /// Throws parameter_error("run.dt") unless dt * omega_max <= max_dt_omega, with omega_max the
@@ -55,8 +55,8 @@ void check_time_step(const Law& law, const particles<typename Law::scalar_type>&
 }
 
 template <contact_law Law, ensemble Ensemble, neighbour_strategy Neighbour>
-  requires std::same_as<typename Law::scalar_type, typename Ensemble::scalar_type> &&
-           std::same_as<typename Law::scalar_type, typename Neighbour::scalar_type>
+requires std::same_as<typename Law::scalar_type, typename Ensemble::scalar_type> &&
+    std::same_as<typename Law::scalar_type, typename Neighbour::scalar_type>
 class simulation {
 public:
   using scalar_type = typename Law::scalar_type;
@@ -98,9 +98,11 @@ public:
       if (!cell_fits(h_new)) {
         ens_ = ens_before; // nothing changed: the state is the last good one
         std::ostringstream os;
-        os << "cell collapse at step " << steps_ << ": the smallest perpendicular width would fall to "
-           << min_width_after_reduction(h_new) << ", below 2 (cutoff + skin) = "
-           << T(2) * (cutoff_ + nb_.skin()) << "; the state is left at the last good step";
+        os << "cell collapse at step " << steps_
+           << ": the smallest perpendicular width would fall to "
+           << min_width_after_reduction(h_new)
+           << ", below 2 (cutoff + skin) = " << T(2) * (cutoff_ + nb_.skin())
+           << "; the state is left at the last good step";
         throw simulation_error(os.str());
       }
     }
@@ -112,7 +114,8 @@ public:
       scale = expm<T>(-a * h);
     }
     const std::size_t n = p_.size();
-    const mat3<T> hmid_inv = moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
+    const mat3<T> hmid_inv =
+        moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
     for (std::size_t i = 0; i < n; ++i) {
       if (moving)
         p_.v[i] = scale * p_.v[i];

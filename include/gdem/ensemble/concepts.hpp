@@ -2,8 +2,8 @@
 //
 // The integrator (gdem/core/simulation.hpp; THEORY.md section 4, "Integrator") calls
 //   half_kick(ctx)          twice per step, with the internal stress of the current state
-//                           (stress ensembles advance the cell momentum P_g by dt/2; prescribed-rate
-//                           ensembles do nothing);
+//                           (stress ensembles advance the cell momentum P_g by dt/2;
+//                           prescribed-rate ensembles do nothing);
 //   velocity_gradient()     L used for the -L p terms, the drift H <- exp(L dt) H and the affine
 //                           term L r_ij of the contact relative velocity;
 //   mtk()                   whether the MTK pair of terms is active (particles: -(tr L / 3N) p);
@@ -32,7 +32,7 @@ template <class E>
 concept ensemble = requires(E e, const E& ce, const ensemble_context<typename E::scalar_type>& ctx,
                             const triclinic_cell<typename E::scalar_type>& c) {
   typename E::scalar_type;
-  { e.half_kick(ctx) };
+  {e.half_kick(ctx)};
   { ce.velocity_gradient() } -> std::convertible_to<mat3<typename E::scalar_type>>;
   { ce.mtk() } -> std::convertible_to<bool>;
   { ce.cell_energy(c) } -> std::convertible_to<typename E::scalar_type>;

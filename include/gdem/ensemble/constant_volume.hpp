@@ -25,7 +25,8 @@ public:
   void set_velocity_gradient(const mat3<T>& l) {
     detail::require(l.allFinite(), "ensemble.velocity_gradient", "must be finite");
     detail::require(l(1, 0) == T(0) && l(2, 0) == T(0) && l(2, 1) == T(0),
-                    "ensemble.velocity_gradient", "must be upper triangular (L_yx = L_zx = L_zy = 0)");
+                    "ensemble.velocity_gradient",
+                    "must be upper triangular (L_yx = L_zx = L_zy = 0)");
     l_ = l;
   }
   void half_kick(const ensemble_context<T>&) noexcept {}

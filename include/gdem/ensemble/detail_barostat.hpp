@@ -2,8 +2,9 @@
 // stress-controlled ensembles (THEORY.md section 4). Not a policy by itself: see
 // constant_stress.hpp, per_component_stress.hpp and pressure_shear_rate.hpp.
 //
-//   dP_g/dt = V (sigma_int - sigma_ext) + (1/(3N)) sum_i m_i |v'_i|^2 I     (masked, upper triangle)
-//   L = P_g / W_g,   sigma_ext = p_ext I - tau_ext (e_x e_y^T + e_y e_x^T)   (compressive positive)
+//   dP_g/dt = V (sigma_int - sigma_ext) + (1/(3N)) sum_i m_i |v'_i|^2 I     (masked, upper
+//   triangle) L = P_g / W_g,   sigma_ext = p_ext I - tau_ext (e_x e_y^T + e_y e_x^T)   (compressive
+//   positive)
 // so tau_ext > 0 drives L_xy = dv_x/dy > 0. The reference cell is the current cell at every step,
 // which turns the paper's -H Sigma H^T into the V (sigma_int - sigma_ext) above.
 // Cell mass W_g = N kn a^2 / w_g^2 with w_g = 2.2 sqrt(kn/m) by default (W_g = 0.207 N m a^2).
@@ -19,10 +20,10 @@ namespace gdem {
 /// Applied stress and cell inertia of a stress-controlled ensemble.
 template <scalar T>
 struct stress_control {
-  T pressure = T(1e-4);     ///< p_ext [kn/a]
-  T shear_stress = T(0);    ///< tau_ext [kn/a], tension positive; drives L_xy > 0
-  T cell_mass = T(0);       ///< W_g [m a^2]; 0 = the default N kn a^2 / w_g^2 (set by `for_particles`)
-  T shear_rate = T(0);      ///< imposed L_xy = dv_x/dy [1/time] (pressure_shear_rate only)
+  T pressure = T(1e-4);  ///< p_ext [kn/a]
+  T shear_stress = T(0); ///< tau_ext [kn/a], tension positive; drives L_xy > 0
+  T cell_mass = T(0);    ///< W_g [m a^2]; 0 = the default N kn a^2 / w_g^2 (set by `for_particles`)
+  T shear_rate = T(0);   ///< imposed L_xy = dv_x/dy [1/time] (pressure_shear_rate only)
 };
 
 /// W_g = N kn a^2 / w_g^2 with w_g = w_factor sqrt(kn/m) (THEORY.md section 4).
@@ -79,8 +80,12 @@ public:
     pg_(0, 2) += h * g(0, 2);
     pg_(1, 2) += h * g(1, 2);
     update_l();
-    // Work of the applied shear stress, dW/dt = V tau_ext (L_xy + L_yx) (THEORY.md section 4).
-    work_ += h * vol * c_.shear_stress * (l_(0, 1) + l_(1, 0));
+    // Work of the applied shear stress, dW/dt = V tau_ext (L_xy + L_yx) (THEORY.md section 4),
+    // accumulated once per step with the L and mid-step volume that the cell drift uses, so that
+    // E_ext - W is conserved to the integrator's order.
+    if (!second_half_)
+      work_ += T(2) * h * vol * std::exp(l_.trace() * h) * c_.shear_stress * (l_(0, 1) + l_(1, 0));
+    second_half_ = !second_half_;
   }
 
   [[nodiscard]] mat3<T> velocity_gradient() const noexcept { return l_; }
@@ -134,6 +139,7 @@ private:
   mat3<T> pg_ = mat3<T>::Zero();
   mat3<T> l_ = mat3<T>::Zero();
   T work_ = T(0);
+  bool second_half_ = false; ///< the integrator calls half_kick twice per step
 };
 
 } // namespace detail

@@ -123,7 +123,8 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::uint64_t id = 0;
     T d = 0, m = 0;
     vec3<T> s = vec3<T>::Zero(), v = vec3<T>::Zero(), w = vec3<T>::Zero();
-    if (!(ss >> id >> d >> m >> s[0] >> s[1] >> s[2] >> v[0] >> v[1] >> v[2] >> w[0] >> w[1] >> w[2]))
+    if (!(ss >> id >> d >> m >> s[0] >> s[1] >> s[2] >> v[0] >> v[1] >> v[2] >> w[0] >> w[1] >>
+          w[2]))
       fail("expected 12 numbers: id diameter mass sx sy sz vx vy vz wx wy wz");
     if (id >= n || seen[id])
       fail("particle ids must be 0..N-1, each once");

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# gdem-run configuration errors: each must exit 1, name the key, and write nothing into run.output.
+# usage: cli_errors.sh /path/to/gdem-run
+set -u
+run=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0 fail=0
+expect_error() { # key, args...
+  local key=$1; shift
+  local out="$tmp/out_$pass$fail"
+  local msg rc
+  msg=$("$run" --run.output="$out" --run.progress=none "$@" 2>&1 >/dev/null); rc=$?
+  if [ $rc -ne 1 ]; then echo "FAIL [$key]: exit $rc (want 1): $msg"; fail=$((fail+1)); return; fi
+  if ! grep -qF -- "$key" <<<"$msg"; then echo "FAIL [$key]: message does not name it: $msg"; fail=$((fail+1)); return; fi
+  if [ -e "$out" ] && [ -n "$(ls -A "$out")" ]; then echo "FAIL [$key]: wrote into $out"; fail=$((fail+1)); return; fi
+  echo "ok   [$key]: $msg"; pass=$((pass+1))
+}
+expect_error bogus.key --bogus.key=1
+expect_error ensemble.pressure --ensemble.pressure=-1e-4
+expect_error contact.friction --contact.friction=-0.1
+expect_error ensemble.type --ensemble.type=npt
+expect_error contact.law --contact.law=lj
+expect_error neighbour.strategy --neighbour.strategy=octree
+expect_error system.particles --system.particles=1
+expect_error system.initial_volume_fraction --system.initial_volume_fraction=0.6
+expect_error run.dt_over_tc --run.dt_over_tc=0.5
+expect_error run.dt_over_tc --run.dt_over_tc=0.19
+expect_error ensemble.shear_stress_ratio --ensemble.shear_stress_ratio=abc
+expect_error neighbour.cutoff --system.particles=10 --system.initial_volume_fraction=0.3
+# Unknown key in an INI file, and an unreadable file.
+printf '[system]\nparticles = 100\n[ensemble]\nbogus = 3\n' > "$tmp/bad.ini"
+expect_error ensemble.bogus --config "$tmp/bad.ini"
+expect_error config --config "$tmp/missing.ini"
+# --help lists every key with its default.
+help=$("$run" --help)
+for k in system.particles system.seed system.initial_volume_fraction ensemble.volume_fraction \
+         contact.law contact.friction ensemble.type ensemble.pressure ensemble.shear_stress_ratio \
+         ensemble.shear_rate neighbour.strategy run.steps run.sample_every run.output; do
+  if grep -qF -- "--$k" <<<"$help"; then pass=$((pass+1)); else echo "FAIL: --help lacks $k"; fail=$((fail+1)); fi
+done
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]

@@ -1,0 +1,273 @@
+// Ensembles (THEORY.md section 4): extended-energy conservation, stress balance, compression to
+// jamming, imposed rates, Lees–Edwards contacts, flips under shear, the internal stress.
+#include <gdem/gdem.hpp>
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+
+namespace {
+
+using T = double;
+using mat3 = gdem::mat3<double>;
+using vec3 = gdem::vec3<double>;
+
+/// Random non-overlapping packing with random peculiar velocities of scale v (zero mean).
+std::pair<gdem::particles<T>, gdem::triclinic_cell<T>> gas(std::size_t n, T phi, T v,
+                                                           std::uint64_t seed) {
+  auto [p, c] = gdem::random_packing<T>({.particles = n, .volume_fraction = phi, .seed = seed});
+  std::mt19937_64 g(seed + 7);
+  std::normal_distribution<T> nd(0, v);
+  vec3 mean = vec3::Zero();
+  for (auto& vi : p.v) {
+    vi = vec3(nd(g), nd(g), nd(g));
+    mean += vi;
+  }
+  mean /= T(p.size());
+  for (auto& vi : p.v)
+    vi -= mean;
+  return {std::move(p), std::move(c)};
+}
+
+gdem::frictionless<T> elastic() {
+  return gdem::frictionless<T>({1.0, 0.0});
+}
+
+/// Max |E_ext(t) - E_ext(0) - W_shear(t)| over a run of total time t_end, relative to E_kin(0).
+template <class Ens>
+T energy_error(Ens ens, T dt, T t_end, std::uint64_t seed) {
+  auto [p, c] = gas(120, 0.3, 0.03, seed);
+  gdem::simulation sim(p, c, elastic(), ens, gdem::verlet_list<T>(0.3), dt);
+  const T e0 = sim.extended_energy();
+  const T scale = sim.translational_energy();
+  T err = 0;
+  const auto n = static_cast<std::uint64_t>(std::llround(t_end / dt));
+  for (std::uint64_t k = 0; k < n; ++k) {
+    sim.step();
+    const T e = sim.extended_energy() - sim.ensemble().shear_work();
+    err = std::max(err, std::abs(e - e0));
+  }
+  CHECK(sim.contact_count() > 0);
+  return err / scale;
+}
+
+} // namespace
+
+TEST_CASE("constant_stress conserves the extended energy to O(dt^2) (tau = 0 and tau != 0)") {
+  // p_ext of the order of the gas's kinetic pressure: the cell moves appreciably.
+  for (const T tau : {0.0, 2e-5}) {
+    CAPTURE(tau);
+    gdem::stress_control<T> sc{1e-4, tau, 0.0, 0.0};
+    gdem::constant_stress<T> ens(sc);
+    ens.for_particles(120);
+    const T dt = 0.04, t_end = 120.0;
+    const T e1 = energy_error(ens, dt, t_end, 3);
+    const T e2 = energy_error(ens, dt / 2, t_end, 3);
+    MESSAGE("relative extended-energy error: dt " << e1 << ", dt/2 " << e2 << ", ratio "
+                                                  << e1 / e2);
+    CHECK(e1 < 1e-2);
+    CHECK(e1 / e2 > 2.8);
+    CHECK(e1 / e2 < 5.5);
+  }
+}
+
+TEST_CASE("constant_stress: isotropic dilation only, shear stress balance <sigma_xy> = -tau") {
+  // Compress a small frictional system at p_ext, then apply tau: the cell momentum equation makes
+  // the time average of V (sigma - sigma_ext) equal to Delta P_g / t, so the averages converge.
+  const auto cal = gdem::calibrate_hooke<T>(0.3);
+  auto [p, c] = gdem::random_packing<T>({.particles = 200, .volume_fraction = 0.05, .seed = 5});
+  const T p_ext = 1e-4, tau = 0.5 * p_ext;
+  gdem::stress_control<T> sc{p_ext, 0.0, 0.0, 0.0};
+  gdem::simulation sim(p, c, gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                       gdem::constant_stress<T>(sc), gdem::verlet_list<T>(0.2), cal.dt);
+  sim.run(25000);
+  // Jammed at p_ext: mean pressure over a window within 2%.
+  T pm = 0;
+  const int nw = 2000;
+  for (int k = 0; k < nw; ++k) {
+    sim.step();
+    pm += sim.pressure();
+  }
+  pm /= nw;
+  MESSAGE("compressed: phi = " << sim.solid_volume_fraction() << ", <p>/p_ext = " << pm / p_ext);
+  CHECK(pm / p_ext == doctest::Approx(1.0).epsilon(0.02));
+  CHECK(sim.solid_volume_fraction() > 0.55);
+  CHECK(sim.contact_count() > 200);
+  // tau = 0: once jammed, no shear flow develops.
+  const T fxy0 = sim.cell().deformation_gradient()(0, 1);
+  sim.run(10000);
+  CHECK(std::abs(sim.cell().deformation_gradient()(0, 1) - fxy0) < 2e-3);
+
+  sim.ensemble().set_applied(p_ext, tau);
+  sim.reset_deformation_reference();
+  mat3 mean = mat3::Zero();
+  const int ns = 20000;
+  for (int k = 0; k < ns; ++k) {
+    sim.step();
+    mean += sim.stress();
+  }
+  mean /= ns;
+  const mat3 f = sim.cell().deformation_gradient();
+  MESSAGE("sheared: <sigma_xy>/tau = " << mean(0, 1) / tau << ", <p>/p_ext = "
+                                       << mean.trace() / 3 / p_ext << ", F_xy = " << f(0, 1));
+  // |Delta P_g| / (t V) bounds the deviation; a 10% band on tau is several error bars here.
+  CHECK(mean(0, 1) / -tau == doctest::Approx(1.0).epsilon(0.1));
+  CHECK(std::abs(mean(0, 2)) < 0.1 * tau);
+  CHECK(std::abs(mean(1, 2)) < 0.1 * tau);
+  CHECK(mean.trace() / 3 / p_ext == doctest::Approx(1.0).epsilon(0.05));
+  CHECK(f(0, 1) > 0.05); // tau > 0 drives dv_x/dy > 0
+  CHECK(f(0, 0) == doctest::Approx(f(1, 1)).epsilon(1e-12));
+  CHECK(f(1, 1) == doctest::Approx(f(2, 2)).epsilon(1e-12));
+}
+
+TEST_CASE("constant_volume: volume constant to round-off, L as prescribed, SLLOD flow") {
+  auto [p, c] = gas(150, 0.3, 0.01, 9);
+  const T rate = 0.02;
+  gdem::simulation sim(p, c, elastic(), gdem::constant_volume<T>(rate), gdem::verlet_list<T>(0.3),
+                       0.04);
+  const T v0 = sim.cell().volume();
+  sim.run(3000); // strain 2.4: several flips
+  CHECK(sim.flip_count() >= 2);
+  CHECK(std::abs(sim.cell().volume() / v0 - 1) < 1e-12);
+  const mat3 l = sim.ensemble().velocity_gradient();
+  CHECK(l(0, 1) == rate);
+  CHECK(l.norm() == doctest::Approx(rate));
+  // F follows exp(L t) exactly: F_xy = rate * t.
+  const mat3 f = sim.cell().deformation_gradient();
+  CHECK(f(0, 1) == doctest::Approx(rate * sim.time()).epsilon(1e-10));
+  CHECK(f(0, 0) == doctest::Approx(1.0).epsilon(1e-12));
+  CHECK_THROWS_AS(gdem::constant_volume<T>(mat3::Identity()), gdem::parameter_error);
+}
+
+TEST_CASE("a contact across the periodic boundary sees the Lees–Edwards velocity") {
+  // The same pair geometry, once inside the cell and once straddling the y boundary: with zero
+  // peculiar velocities both see v_ij = L r_ij and must feel identical forces.
+  const auto cal = gdem::calibrate_hooke<T>(0.3);
+  const T side = 8.0, rate = 0.05;
+  const gdem::triclinic_cell<T> cell(side, side, side);
+  const vec3 r12(0.3, 0.9, 0.1); // |r| < 1: overlapping unit spheres
+  auto forces = [&](const vec3& centre) {
+    gdem::particles<T> p;
+    p.add(cell.to_reduced(centre + 0.5 * r12), 1.0, 6 / std::numbers::pi);
+    p.add(cell.to_reduced(centre - 0.5 * r12), 1.0, 6 / std::numbers::pi);
+    for (auto& s : p.s)
+      s = gdem::triclinic_cell<T>::wrap(s);
+    gdem::simulation sim(p, cell, gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                         gdem::constant_volume<T>(rate), gdem::all_pairs<T>{}, cal.dt);
+    return sim.state().f[0];
+  };
+  const vec3 inside = forces(vec3(4, 4, 4));
+  const vec3 across = forces(vec3(4, 0.1, 4)); // particle 2 wraps to y ~ 7.65
+  CHECK((inside - across).norm() < 1e-14);
+  // The affine term is really there: the tangential damping of v_ij = L r_ij.
+  gdem::particles<T> p;
+  p.add(cell.to_reduced(vec3(4, 4, 4) + 0.5 * r12), 1.0, 6 / std::numbers::pi);
+  p.add(cell.to_reduced(vec3(4, 4, 4) - 0.5 * r12), 1.0, 6 / std::numbers::pi);
+  gdem::simulation rest(p, cell, gdem::hooke<T>(gdem::to_hooke_params(cal)), gdem::fixed_cell<T>{},
+                        gdem::all_pairs<T>{}, cal.dt);
+  CHECK((inside - rest.state().f[0]).norm() > 1e-4 * rate);
+}
+
+TEST_CASE("steady shear with flips agrees with the same run without flips while it is valid") {
+  const auto cal = gdem::calibrate_hooke<T>(0.3);
+  auto [p, c] = gas(200, 0.3, 0.0, 13);
+  auto make = [&](bool flips) {
+    gdem::step_options<T> o;
+    o.dt = cal.dt;
+    o.flips = flips;
+    return gdem::simulation(p, c, gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                            gdem::constant_volume<T>(0.02), gdem::verlet_list<T>(0.2), o);
+  };
+  auto a = make(true), b = make(false);
+  // Up to strain 0.9 the unflipped cell (side ~ 10.2) keeps widths > 2 (cutoff + skin).
+  const auto n = static_cast<int>(0.9 / (0.02 * cal.dt));
+  for (int k = 0; k < n; ++k) {
+    a.step();
+    b.step();
+  }
+  REQUIRE(a.flip_count() == 1);
+  REQUIRE(b.flip_count() == 0);
+  const T scale = b.stress().norm();
+  CHECK(scale > 0);
+  CHECK((a.stress() - b.stress()).norm() < 1e-8 * scale);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    // Same physical positions modulo the lattice.
+    const vec3 d =
+        b.cell().h_inv() * (a.cell().to_real(a.state().s[i]) - b.cell().to_real(b.state().s[i]));
+    CHECK((d - d.array().round().matrix()).norm() < 1e-9);
+    CHECK((a.state().v[i] - b.state().v[i]).norm() < 1e-9);
+  }
+  CHECK((a.cell().deformation_gradient() - b.cell().deformation_gradient()).norm() < 1e-12);
+}
+
+TEST_CASE("the contact virial equals the brute-force sum of r_ij (x) f_ij; stress is symmetric") {
+  auto [p, c] = gas(150, 0.3, 0.02, 21);
+  // Shrink the particles' cell to create many contacts: scale the cell at fixed s.
+  mat3 h = c.h() * 0.72;
+  h(0, 1) = 0.3 * h(0, 0);
+  const gdem::triclinic_cell<T> cell(h);
+  const T gn = 0.2;
+  gdem::simulation sim(p, cell, gdem::frictionless<T>({1.0, gn}), gdem::fixed_cell<T>{},
+                       gdem::linked_cells<T>{}, 0.04);
+  const auto& s = sim.state();
+  mat3 w = mat3::Zero();
+  std::size_t contacts = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      const vec3 r = cell.min_image(s.s[i], s.s[j]);
+      const T d = r.norm(), rs = s.radius[i] + s.radius[j];
+      if (d >= rs)
+        continue;
+      ++contacts;
+      const vec3 n = r / d;
+      const T me = s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
+      const vec3 f = ((rs - d) - gn * me * (s.v[i] - s.v[j]).dot(n)) * n;
+      w += r * f.transpose();
+    }
+  REQUIRE(contacts > 50);
+  CHECK(contacts == sim.contact_count());
+  CHECK((sim.contact_virial() - w).norm() < 1e-12 * w.norm());
+  CHECK((sim.contact_virial() - sim.contact_virial().transpose()).norm() < 1e-12 * w.norm());
+  mat3 k = mat3::Zero();
+  for (std::size_t i = 0; i < s.size(); ++i)
+    k += s.mass[i] * s.v[i] * s.v[i].transpose();
+  CHECK((sim.stress() - gdem::sym<T>(w + k) / cell.volume()).norm() < 1e-12 * sim.stress().norm());
+  CHECK((sim.stress() - sim.stress().transpose()).norm() == 0.0);
+}
+
+TEST_CASE("a collapsing cell stops with a diagnosis and leaves the last good state") {
+  auto [p, c] = gas(100, 0.2, 0.0, 4);
+  // Strong compression along z only: Lz shrinks until the width condition fails.
+  mat3 l = mat3::Zero();
+  l(2, 2) = -0.5;
+  gdem::simulation sim(p, c, elastic(), gdem::imposed_rate<T>(l), gdem::verlet_list<T>(0.2), 0.04);
+  bool thrown = false;
+  for (int k = 0; k < 10000 && !thrown; ++k) {
+    const auto s_before = sim.state().s;
+    const mat3 h_before = sim.cell().h();
+    const auto step_before = sim.step_count();
+    try {
+      sim.step();
+    } catch (const gdem::simulation_error& e) {
+      thrown = true;
+      CHECK(std::string(e.what()).find("cell collapse") != std::string::npos);
+      CHECK(sim.cell().h() == h_before);
+      CHECK(sim.step_count() == step_before);
+      for (std::size_t i = 0; i < s_before.size(); ++i)
+        CHECK(sim.state().s[i] == s_before[i]);
+    }
+    CHECK(sim.cell().h().allFinite());
+  }
+  CHECK(thrown);
+}
+
+TEST_CASE("stress-controlled ensembles reject bad parameters by name") {
+  CHECK_THROWS_WITH_AS(gdem::constant_stress<T>({-1e-4, 0, 0, 0}),
+                       doctest::Contains("ensemble.pressure"), gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(gdem::constant_stress<T>({1e-4, 0, -1, 0}),
+                       doctest::Contains("ensemble.cell_mass"), gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(gdem::pressure_shear_rate<T>({1e-4, 1e-5, 0, 0.01}),
+                       doctest::Contains("ensemble.shear_stress_ratio"), gdem::parameter_error);
+  CHECK(gdem::default_cell_mass<T>(1000) == doctest::Approx(1000 / 4.84));
+}
