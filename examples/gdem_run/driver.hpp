@@ -110,7 +110,7 @@ struct run_context {
   }
 
   template <class Sim>
-  sample record(const Sim& sim, int phase) {
+  sample record(const Sim& sim, int phase, bool runaway_checks = false) {
     sample s = observe(sim, su.mean_diameter, cfg.density);
     s.step = global_step;
     s.time += time_offset;
@@ -119,6 +119,8 @@ struct run_context {
     if (!s.sigma.allFinite() || !std::isfinite(s.e_kin))
       throw run_failure("non-finite stress or kinetic energy at step " +
                         std::to_string(global_step));
+    if (runaway_checks)
+      check_runaway(s); // before remember(): the last good state stays the previous sample
     remember(sim);
     return s;
   }
@@ -165,10 +167,8 @@ void produce(Sim& sim, run_context& ctx, bool stress_controlled) {
     sim.step();
     ++ctx.global_step;
     if (k % c.sample_every == 0 || k == c.steps) {
-      const sample s = ctx.record(sim, 1);
+      const sample s = ctx.record(sim, 1, stress_controlled);
       ctx.production.push_back(s);
-      if (stress_controlled)
-        ctx.check_runaway(s);
       ctx.prog.update(k, s.phi, s.inertial, s.mu1, k == c.steps);
     }
   }

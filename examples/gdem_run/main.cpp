@@ -1,8 +1,8 @@
 // gdem-run — run one state point of the paper's study (or a variant) from an INI config.
 //
 //   gdem-run --config examples/02_stress_controlled_flow/stress_controlled.ini
-//   [--section.key=value] gdem-run --help                      every key with its unit, default and
-//   allowed range
+//   gdem-run --config FILE --section.key=value ...   (command-line overrides)
+//   gdem-run --help                                  (every key: unit, default, allowed range)
 //
 // Writes into run.output: thermo.csv (one row per sample), run.json (parameters, derived values,
 // units, conventions, status), summary.json (steady means and errors), state_final.txt.
@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
   d["kt"] = su.cal.kt;
   d["e_n"] = su.cal.e_n;
   d["cell_mass_W_g"] = su.cell_mass;
-  d["shear_stress_tau_ext"] = cfg.shear_stress_ratio * cfg.pressure;
+  if (cfg.type == "constant_stress" || cfg.type == "per_component_stress")
+    d["shear_stress_tau_ext"] = cfg.shear_stress_ratio * cfg.pressure;
   d["mean_diameter"] = su.mean_diameter;
   d["mean_particle_mass"] = su.mean_mass;
   d["initial_cell_side"] = su.cell.h()(0, 0);
@@ -138,7 +139,8 @@ int main(int argc, char** argv) {
   conv["gamma_dot"] = "|D| = sqrt(D:D/2) (half of dv_x/dy in simple shear)";
   conv["inertial_number"] = "I = gamma_dot a / sqrt(p/rho) with the paper's gamma_dot = |D|";
   conv["mu1"] = "tau/p with tau = -sigma:D/(2 gamma_dot)";
-  conv["F"] = "continuous deformation gradient since the start of production (flips excluded)";
+  conv["F"] = "continuous deformation gradient (flips excluded); production rows: since the start of "
+              "production, preparation rows: since the dilute start";
   conv["thermo_phase"] = "0 = preparation, 1 = production";
 
   run_context ctx(cfg, su, meta);

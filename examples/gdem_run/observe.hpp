@@ -20,7 +20,8 @@ struct sample {
   gdem::mat3<double> l = gdem::mat3<double>::Zero();
   gdem::mat3<double> f = gdem::mat3<double>::Identity();
   double gamma_dot = 0, inertial = 0, mu1 = 0;
-  std::size_t contacts = 0;
+  std::size_t contacts = 0; ///< force-bearing contacts (F_n > 0)
+  std::size_t touching = 0; ///< overlapping pairs
   double z = 0, e_kin = 0;
   std::size_t flips = 0, rebuilds = 0;
   double volume = 0;
@@ -43,8 +44,9 @@ sample observe(const Sim& sim, double mean_diameter, double density) {
   s.f = sim.cell().deformation_gradient();
   s.phi = sim.solid_volume_fraction();
   s.volume = sim.cell().volume();
-  s.contacts = sim.contact_count();
-  s.z = 2.0 * double(sim.contact_count()) / double(sim.state().size());
+  s.contacts = sim.force_bearing_count();
+  s.touching = sim.contact_count();
+  s.z = 2.0 * double(s.contacts) / double(sim.state().size());
   s.e_kin = sim.translational_energy();
   s.flips = sim.flip_count();
   s.rebuilds = sim.neighbour().rebuild_count();
@@ -54,7 +56,7 @@ sample observe(const Sim& sim, double mean_diameter, double density) {
 inline void write_header(std::ostream& os) {
   os << "step,time,phase,phi,p,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,sigma_yz,"
         "L_xx,L_xy,L_xz,L_yx,L_yy,L_yz,L_zx,L_zy,L_zz,gamma_dot,I,mu1,"
-        "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,Z,E_kin,volume,flips,rebuilds\n";
+        "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,touching,Z,E_kin,volume,flips,rebuilds\n";
 }
 
 inline void write_row(std::ostream& os, const sample& s) {
@@ -77,7 +79,7 @@ inline void write_row(std::ostream& os, const sample& s) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       num(s.f(i, j));
-  os << ',' << s.contacts;
+  os << ',' << s.contacts << ',' << s.touching;
   num(s.z), num(s.e_kin), num(s.volume);
   os << ',' << s.flips << ',' << s.rebuilds << '\n';
 }

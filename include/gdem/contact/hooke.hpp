@@ -88,9 +88,9 @@ struct hooke {
   static bool is_active(const history_type& u) noexcept { return u.squaredNorm() != T(0); }
   static history_type reversed(const history_type& u) noexcept { return -u; }
 
-  /// Fastest angular frequency of a contact between particles with effective mass `me_min` and
-  /// the lightest particle mass `m_min` (THEORY.md section 1): normal sqrt(kn/me); with rotation the
-  /// tangential mode of solid spheres is sqrt(7/2 kt/me).
+  /// Fastest angular frequency of a contact of the lightest pair, effective mass `me_min`
+  /// (THEORY.md section 1): normal sqrt(kn/me); with rotation the tangential mode of solid spheres
+  /// is sqrt(7/2 kt/me). The radius argument is unused by this linear law.
   [[nodiscard]] T max_frequency(T me_min, T /*reff_max*/) const noexcept {
     const T wn2 = p_.kn / me_min;
     const T wt2 = T(3.5) * p_.kt / me_min;

@@ -22,6 +22,7 @@
 #include "gdem/ensemble/concepts.hpp"
 #include "gdem/neighbour/concepts.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <sstream>
@@ -54,6 +55,35 @@ void check_time_step(const Law& law, const particles<typename Law::scalar_type>&
   }
 }
 
+/// Wall time [s] accumulated by parts of the step while timings are enabled (benchmarks only).
+struct step_timings {
+  double neighbour = 0; ///< neighbour update, with the history save/restore at rebuilds
+  double forces = 0;    ///< the fused force loop (forces, torques, virial)
+  double ensemble = 0;  ///< cell half-kicks (with their kinetic energy) and the internal stress
+  double total = 0;     ///< whole steps; integration = total - the parts above
+};
+
+namespace detail {
+/// Adds the lifetime of the scope to *acc (no-op when acc is null).
+class scoped_timer {
+public:
+  explicit scoped_timer(double* acc) noexcept : acc_(acc) {
+    if (acc_)
+      t0_ = std::chrono::steady_clock::now();
+  }
+  ~scoped_timer() {
+    if (acc_)
+      *acc_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  scoped_timer(const scoped_timer&) = delete;
+  scoped_timer& operator=(const scoped_timer&) = delete;
+
+private:
+  double* acc_;
+  std::chrono::steady_clock::time_point t0_{};
+};
+} // namespace detail
+
 template <contact_law Law, ensemble Ensemble, neighbour_strategy Neighbour>
 requires std::same_as<typename Law::scalar_type, typename Ensemble::scalar_type> &&
     std::same_as<typename Law::scalar_type, typename Neighbour::scalar_type>
@@ -81,9 +111,13 @@ public:
 
   // ---- stepping ---------------------------------------------------------------------------------
   void step() {
+    const detail::scoped_timer t_total(timer(&step_timings::total));
     const T dt = opt_.dt, h = T(0.5) * dt;
     const Ensemble ens_before = ens_;
-    ens_.half_kick(context(h));
+    {
+      const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
+      ens_.half_kick(context(h));
+    }
     const mat3<T> l = ens_.velocity_gradient();
     if (!l.allFinite()) {
       ens_ = ens_before;
@@ -139,8 +173,11 @@ public:
       if (moving)
         p_.v[i] = scale * p_.v[i];
     }
-    compute_stress();
-    ens_.half_kick(context(h));
+    {
+      const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
+      compute_stress();
+      ens_.half_kick(context(h));
+    }
     ++steps_;
     time_ += dt;
   }
@@ -178,13 +215,17 @@ public:
   /// as the Boost.odeint adaptor needs).
   void compute_forces() { compute_forces(opt_.dt); }
   void compute_forces(T history_dt) {
-    if (nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_)) {
-      if (!saved_pending_)
-        history_.save(pairs_, p_.id);
-      pairs_.swap(scratch_pairs_);
-      history_.restore(pairs_, p_.id);
-      saved_pending_ = false;
+    {
+      const detail::scoped_timer t_nb(timer(&step_timings::neighbour));
+      if (nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_)) {
+        if (!saved_pending_)
+          history_.save(pairs_, p_.id);
+        pairs_.swap(scratch_pairs_);
+        history_.restore(pairs_, p_.id);
+        saved_pending_ = false;
+      }
     }
+    const detail::scoped_timer t_forces(timer(&step_timings::forces));
     force_rebuild_ = false;
     const std::size_t n = p_.size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -235,6 +276,45 @@ public:
     force_bearing_ = bearing;
   }
 
+  /// One touching pair as seen by a sampling pass.
+  struct contact_sample {
+    std::uint32_t i, j;
+    vec3<T> normal;  ///< unit normal from j to i
+    vec3<T> branch;  ///< r_ij (minimum image)
+    T normal_force;  ///< F_n, damping included (> 0: force bearing)
+  };
+
+  /// A cheap pass over the pair list for sampling steps (fabric, coordination): every touching
+  /// pair with its normal and normal force, evaluated at the current velocities on copies of the
+  /// histories (nothing in the simulation changes).
+  void sample_contacts(std::vector<contact_sample>& out) const {
+    out.clear();
+    const mat3<T> l = ens_.velocity_gradient();
+    const auto& hist = history_.values();
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      const std::uint32_t i = pairs_[k].i, j = pairs_[k].j;
+      const vec3<T> r = cell_.min_image(p_.s[i], p_.s[j]);
+      const T rsum = p_.radius[i] + p_.radius[j];
+      const T d2 = r.squaredNorm();
+      if (d2 >= rsum * rsum)
+        continue;
+      const T dist = std::sqrt(d2);
+      contact_geometry<T> g;
+      g.n = r / dist;
+      g.dist = dist;
+      g.delta = rsum - dist;
+      g.ri = p_.radius[i];
+      g.rj = p_.radius[j];
+      g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
+      g.vij = p_.v[i] - p_.v[j] + l * r;
+      g.wi = p_.w[i];
+      g.wj = p_.w[j];
+      auto h = hist[k];
+      const contact_result<T> c = law_.evaluate(g, h, T(0));
+      out.push_back({i, j, g.n, r, c.normal_force});
+    }
+  }
+
   // ---- observables ------------------------------------------------------------------------------
   [[nodiscard]] const particles<T>& state() const noexcept { return p_; }
   /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
@@ -254,6 +334,10 @@ public:
   [[nodiscard]] const pair_vector& pairs() const noexcept { return pairs_; }
   [[nodiscard]] const contact_history<Law>& history() const noexcept { return history_; }
   [[nodiscard]] const step_options<T>& options() const noexcept { return opt_; }
+  /// Optional wall-time split of the step (off by default; see step_timings).
+  void enable_timings(bool on) noexcept { timing_ = on; }
+  void reset_timings() noexcept { timings_ = {}; }
+  [[nodiscard]] const step_timings& timings() const noexcept { return timings_; }
   [[nodiscard]] T dt() const noexcept { return opt_.dt; }
   [[nodiscard]] T time() const noexcept { return time_; }
   [[nodiscard]] std::uint64_t step_count() const noexcept { return steps_; }
@@ -341,8 +425,9 @@ private:
   }
 
   [[nodiscard]] T min_width_after_reduction(const mat3<T>& h) const {
+    // The cell the next force evaluation will use: reduced only if the step will flip it.
     triclinic_cell<T> trial(h);
-    if (opt_.flips)
+    if (opt_.flips && trial.needs_flip(opt_.flip_threshold))
       trial.reduce();
     return trial.min_width();
   }
@@ -358,6 +443,9 @@ private:
   }
 
   void compute_stress() { sigma_ = sym<T>(virial_ + kinetic_tensor()) / cell_.volume(); }
+  [[nodiscard]] double* timer(double step_timings::*part) noexcept {
+    return timing_ ? &(timings_.*part) : nullptr;
+  }
 
   particles<T> p_;
   triclinic_cell<T> cell_;
@@ -376,6 +464,8 @@ private:
   std::size_t contacts_ = 0, force_bearing_ = 0, flips_ = 0;
   std::uint64_t steps_ = 0;
   T time_ = 0;
+  bool timing_ = false;
+  step_timings timings_;
 };
 
 } // namespace gdem

@@ -8,8 +8,9 @@
 //                           term L r_ij of the contact relative velocity;
 //   mtk()                   whether the MTK pair of terms is active (particles: -(tr L / 3N) p);
 //   cell_energy(cell)       the cell's contribution to the extended energy
-//                           (tr(P_g^T P_g) / (2 W_g) + p_ext V; zero for prescribed cells);
-//   check(cell, ...)        a health check after each step (throws simulation_error).
+//                           (tr(P_g^T P_g) / (2 W_g) + p_ext V; zero for prescribed cells).
+// The simulation itself checks, before committing a step, that the new cell keeps the width
+// condition and that L is finite (simulation_error otherwise).
 #pragma once
 
 #include "gdem/core/cell.hpp"

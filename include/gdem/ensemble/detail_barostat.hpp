@@ -121,6 +121,8 @@ public:
   [[nodiscard]] T cell_mass() const noexcept { return c_.cell_mass; }
   [[nodiscard]] const mat3<T>& cell_momentum() const noexcept { return pg_; }
   void set_cell_momentum(const mat3<T>& p) {
+    detail::require(c_.cell_mass > T(0), "ensemble.cell_mass",
+                    "set the cell mass (or call for_particles) before the cell momentum");
     pg_ = p.template triangularView<Eigen::Upper>();
     update_l();
   }

@@ -21,6 +21,12 @@ public:
     detail::require(c.shear_stress == T(0), "ensemble.shear_stress_ratio",
                     "must be 0 for pressure_shear_rate (the shear rate is imposed)");
   }
+  /// Change the applied pressure; the shear stress must stay 0 (the shear rate is imposed).
+  void set_applied(T pressure, T shear_stress) {
+    detail::require(shear_stress == T(0), "ensemble.shear_stress_ratio",
+                    "must be 0 for pressure_shear_rate (the shear rate is imposed)");
+    base::set_applied(pressure, shear_stress);
+  }
 };
 
 } // namespace gdem
