@@ -112,6 +112,8 @@ struct run_context {
   template <class Sim>
   sample record(const Sim& sim, int phase, bool runaway_checks = false) {
     sample s = observe(sim, su.mean_diameter, cfg.density);
+    if (phase == 1)
+      observe_microstructure(sim, s);
     s.step = global_step;
     s.time += time_offset;
     s.phase = phase;

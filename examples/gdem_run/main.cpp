@@ -139,8 +139,9 @@ int main(int argc, char** argv) {
   conv["gamma_dot"] = "|D| = sqrt(D:D/2) (half of dv_x/dy in simple shear)";
   conv["inertial_number"] = "I = gamma_dot a / sqrt(p/rho) with the paper's gamma_dot = |D|";
   conv["mu1"] = "tau/p with tau = -sigma:D/(2 gamma_dot)";
-  conv["F"] = "continuous deformation gradient (flips excluded); production rows: since the start of "
-              "production, preparation rows: since the dilute start";
+  conv["F"] =
+      "continuous deformation gradient (flips excluded); production rows: since the start of "
+      "production, preparation rows: since the dilute start";
   conv["thermo_phase"] = "0 = preparation, 1 = production";
 
   run_context ctx(cfg, su, meta);
@@ -177,7 +178,10 @@ int main(int argc, char** argv) {
   ctx.thermo.close();
   gdem::io::write_checkpoint((fs::path(cfg.output) / "state_final.txt").string(), ctx.good_p,
                              ctx.good_cell, ctx.good_time, ctx.good_step);
-  const gdem::io::json summary = summarise(ctx.production, meta["parameters"]);
+  summary_options so;
+  so.diameter = su.mean_diameter;
+  so.density = cfg.density;
+  const gdem::io::json summary = summarise(ctx.production, meta["parameters"], so);
   std::ofstream((fs::path(cfg.output) / "summary.json").string()) << summary.dump();
   meta["status"] = "completed";
   ctx.write_meta();

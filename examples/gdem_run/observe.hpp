@@ -3,11 +3,13 @@
 
 #include <gdem/core/linalg.hpp>
 #include <gdem/core/types.hpp>
+#include <gdem/measure/fabric.hpp>
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <ostream>
+#include <vector>
 
 namespace gdem_run {
 
@@ -25,7 +27,27 @@ struct sample {
   double z = 0, e_kin = 0;
   std::size_t flips = 0, rebuilds = 0;
   double volume = 0;
+  // Microstructure (production samples only; THEORY.md section 5).
+  double z2 = 0, na0 = 0;
+  std::size_t rattlers = 0;
+  gdem::mat3<double> fabric = gdem::mat3<double>::Zero();
 };
+
+/// Contacts, rattlers, Z2 and the fabric tensor from one pass over the pair list.
+template <class Sim>
+void observe_microstructure(const Sim& sim, sample& s) {
+  thread_local std::vector<typename Sim::contact_sample> raw;
+  thread_local std::vector<gdem::contact_record<double>> rec;
+  sim.sample_contacts(raw);
+  rec.clear();
+  for (const auto& c : raw)
+    rec.push_back({c.i, c.j, c.normal, c.normal_force});
+  const auto m = gdem::measure_microstructure(rec, sim.state().size(), gdem::sym<double>(s.l));
+  s.z2 = m.counts.coordination_nonrattler;
+  s.rattlers = m.counts.n_rattlers;
+  s.na0 = m.fab.na0;
+  s.fabric = m.fab.tensor;
+}
 
 /// gamma_dot = |D| = sqrt(D:D/2); tau = -sigma:D/(2 gamma_dot); I = gamma_dot a / sqrt(p/rho)
 /// (the paper's inertial number, half of the one built on dv_x/dy).
@@ -56,7 +78,8 @@ sample observe(const Sim& sim, double mean_diameter, double density) {
 inline void write_header(std::ostream& os) {
   os << "step,time,phase,phi,p,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,sigma_yz,"
         "L_xx,L_xy,L_xz,L_yx,L_yy,L_yz,L_zx,L_zy,L_zz,gamma_dot,I,mu1,"
-        "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,touching,Z,E_kin,volume,flips,rebuilds\n";
+        "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,touching,Z,Z2,Na0,E_kin,volume,"
+        "flips,rebuilds\n";
 }
 
 inline void write_row(std::ostream& os, const sample& s) {
@@ -80,7 +103,7 @@ inline void write_row(std::ostream& os, const sample& s) {
     for (int j = 0; j < 3; ++j)
       num(s.f(i, j));
   os << ',' << s.contacts << ',' << s.touching;
-  num(s.z), num(s.e_kin), num(s.volume);
+  num(s.z), num(s.z2), num(s.na0), num(s.e_kin), num(s.volume);
   os << ',' << s.flips << ',' << s.rebuilds << '\n';
 }
 

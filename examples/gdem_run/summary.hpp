@@ -1,77 +1,176 @@
-// gdem-run: summary.json — steady means and standard errors of the production samples.
+// gdem-run: summary.json — the steady state of a run (THEORY.md sections 5 and 6).
+//
+// Steady window: gdem::steady_state_start on phi and on the slope of F_xy (drift between the
+// halves of the tail within two standard errors, with a blocking plateau); if no start passes,
+// the second half of production is used and steady_state_found = false.
+// Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
+// (gdem::block_average; plateau_found says whether every such series reached a plateau).
+// Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -
+// t_start) (THEORY.md section 5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of averages; their
+// standard errors come from the spread of the same quantities over 16 contiguous sub-blocks.
+// flowing: the window's engineering strain |Delta F_xy| exceeds 0.1 and I > 1e-5; otherwise the
+// rate-based ratios are null and the stress-based ones are reported.
 #pragma once
 
 #include "observe.hpp"
 
 #include <gdem/io/json.hpp>
+#include <gdem/measure/fabric.hpp>
+#include <gdem/measure/rheology.hpp>
+#include <gdem/stats/blocking.hpp>
+#include <gdem/stats/steady_state.hpp>
+
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <vector>
 
 namespace gdem_run {
 
-struct mean_error {
-  double mean = 0, stderr_ = 0;
-  bool plateau = false;
+struct summary_options {
+  double diameter = 1, density = 6.0 / 3.141592653589793;
+  std::size_t sub_blocks = 16;
+  double min_strain = 0.1, min_inertial_number = 1e-5;
 };
 
-/// Mean and standard error by batch means (10 batches) — replaced by Flyvbjerg–Petersen blocking
-/// where gdem/stats/blocking.hpp is available.
-inline mean_error batch_means(const std::vector<double>& x) {
-  mean_error r;
-  if (x.empty())
-    return r;
-  double m = 0;
-  for (double v : x)
-    m += v;
-  m /= double(x.size());
-  r.mean = m;
-  const std::size_t nb = 10;
-  if (x.size() < 2 * nb)
-    return r;
-  const std::size_t len = x.size() / nb;
-  double s2 = 0;
-  for (std::size_t b = 0; b < nb; ++b) {
-    double bm = 0;
-    for (std::size_t k = b * len; k < (b + 1) * len; ++k)
-      bm += x[k];
-    bm /= double(len);
-    s2 += (bm - m) * (bm - m);
-  }
-  r.stderr_ = std::sqrt(s2 / double(nb * (nb - 1)));
-  return r;
+/// L over [a, b] from the continuous deformation gradient: log(F_b F_a^-1) / (t_b - t_a).
+inline gdem::mat3<double> window_velocity_gradient(const sample& a, const sample& b) {
+  const gdem::mat3<double> g = b.f * a.f.inverse();
+  const double dt = b.time - a.time;
+  if (!(dt > 0))
+    return gdem::mat3<double>::Zero();
+  return gdem::mat3<double>(g.log()) / dt;
 }
 
-inline gdem::io::json summarise(const std::vector<sample>& all, const gdem::io::json& parameters) {
-  gdem::io::json out = gdem::io::json::make_object();
+inline gdem::io::json summarise(const std::vector<sample>& all, const gdem::io::json& parameters,
+                                const summary_options& o) {
+  using gdem::io::json;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  json out = json::make_object();
   out["parameters"] = parameters;
-  // Steady window: the second half of production (see docs for the criterion).
-  std::vector<sample> s(all.begin() + static_cast<long>(all.size() / 2), all.end());
+  if (all.size() < 4) {
+    out["samples"] = all.size();
+    out["flowing"] = nullptr;
+    out["note"] = "too few production samples for a summary";
+    return out;
+  }
+  std::vector<double> t, phi, fxy;
+  for (const auto& s : all) {
+    t.push_back(s.time);
+    phi.push_back(s.phi);
+    fxy.push_back(s.f(0, 1));
+  }
+  const auto start = gdem::steady_state_start(phi, t, fxy);
+  const std::size_t k0 = start ? *start : all.size() / 2;
+  const std::vector<sample> w(all.begin() + static_cast<long>(k0), all.end());
+  out["steady_state_found"] = start.has_value();
+  out["steady_start_step"] = w.front().step;
+  out["samples"] = w.size();
+
   auto series = [&](const std::function<double(const sample&)>& f) {
     std::vector<double> x;
-    x.reserve(s.size());
-    for (const auto& v : s)
-      x.push_back(f(v));
+    x.reserve(w.size());
+    for (const auto& s : w)
+      x.push_back(f(s));
     return x;
   };
-  auto put = [&](const char* name, const std::function<double(const sample&)>& f) {
-    const mean_error me = batch_means(series(f));
-    out["steady"][name]["mean"] = me.mean;
-    out["steady"][name]["stderr"] = me.stderr_;
+  bool plateau = true;
+  auto put_series = [&](const char* name, const std::function<double(const sample&)>& f) {
+    const auto b = gdem::block_average(series(f));
+    out["steady"][name]["mean"] = b.mean;
+    out["steady"][name]["stderr"] = b.std_error;
+    out["steady"][name]["plateau"] = b.plateau_found;
+    plateau = plateau && b.plateau_found;
   };
-  put("phi", [](const sample& v) { return v.phi; });
-  put("p", [](const sample& v) { return v.p; });
-  put("gamma_dot", [](const sample& v) { return v.gamma_dot; });
-  put("I", [](const sample& v) { return v.inertial; });
-  put("mu1", [](const sample& v) { return v.mu1; });
-  put("sigma_xy", [](const sample& v) { return v.sigma(0, 1); });
-  put("Z", [](const sample& v) { return v.z; });
-  out["samples"] = s.size();
-  // Flowing: F_xy grew by more than 0.1 over the steady window.
-  const double dfxy = s.empty() ? 0.0 : s.back().f(0, 1) - s.front().f(0, 1);
-  out["strain_in_window"] = dfxy;
-  out["flowing"] = std::abs(dfxy) > 0.1;
+  put_series("phi", [](const sample& s) { return s.phi; });
+  put_series("p", [](const sample& s) { return s.p; });
+  put_series("Z", [](const sample& s) { return s.z; });
+  put_series("Z2", [](const sample& s) { return s.z2; });
+  put_series("Na0_over_Z2", [](const sample& s) { return s.z2 > 0 ? s.na0 / s.z2 : 0.0; });
+  put_series("sigma_xy", [](const sample& s) { return s.sigma(0, 1); });
+
+  // Rheology from window averages, errors from sub-blocks.
+  auto mean_of = [](auto first, auto last, auto get) {
+    gdem::mat3<double> m = gdem::mat3<double>::Zero();
+    std::size_t n = 0;
+    for (auto it = first; it != last; ++it, ++n)
+      m += get(*it);
+    return gdem::mat3<double>(m / double(std::max<std::size_t>(n, 1)));
+  };
+  gdem::rheology_options<double> ro;
+  ro.diameter = o.diameter;
+  ro.density = o.density;
+  ro.min_inertial_number = o.min_inertial_number;
+  const gdem::mat3<double> sig =
+      mean_of(w.begin(), w.end(), [](const sample& s) { return s.sigma; });
+  const gdem::mat3<double> fab =
+      mean_of(w.begin(), w.end(), [](const sample& s) { return s.fabric; });
+  const gdem::mat3<double> l = window_velocity_gradient(w.front(), w.back());
+  const double strain = std::abs(w.back().f(0, 1) - w.front().f(0, 1));
+  const auto r = gdem::compute_rheology(sig, l, ro);
+  const bool flowing = r.flowing && strain > o.min_strain;
+  out["flowing"] = flowing;
+  out["strain_in_window"] = strain;
+  out["plateau_found"] = plateau;
+
+  using getter = std::function<double(const gdem::rheology<double>&)>;
+  const std::vector<std::pair<const char*, getter>> rate_based{
+      {"gamma_dot", [](const auto& x) { return x.shear_rate; }},
+      {"I", [](const auto& x) { return x.inertial_number; }},
+      {"mu1", [](const auto& x) { return x.mu1; }},
+      {"mu2", [](const auto& x) { return x.mu2; }},
+      {"mu3", [](const auto& x) { return x.mu3; }},
+      {"N1_over_tau", [](const auto& x) { return x.n1_over_tau; }},
+      {"N0_over_tau", [](const auto& x) { return x.n0_over_tau; }},
+      {"beta", [](const auto& x) { return x.vorticity_parameter; }},
+      {"d2_over_d1", [](const auto& x) { return x.planarity_d2; }},
+      {"d3_over_d1", [](const auto& x) { return x.planarity_d3; }}};
+  const std::vector<std::pair<const char*, getter>> stress_based{
+      {"stress_shear_ratio", [](const auto& x) { return x.stress_shear_ratio; }},
+      {"stress_n1_ratio", [](const auto& x) { return x.stress_n1_ratio; }},
+      {"stress_n0_ratio", [](const auto& x) { return x.stress_n0_ratio; }}};
+  // Sub-block estimates.
+  const std::size_t nb = w.size() >= 2 * o.sub_blocks ? o.sub_blocks : 0;
+  std::vector<gdem::rheology<double>> blocks;
+  for (std::size_t b = 0; b < nb; ++b) {
+    const auto a0 = w.begin() + static_cast<long>(b * w.size() / nb);
+    const auto a1 = w.begin() + static_cast<long>((b + 1) * w.size() / nb);
+    const gdem::mat3<double> sb = mean_of(a0, a1, [](const sample& s) { return s.sigma; });
+    const gdem::mat3<double> lb = window_velocity_gradient(*a0, *(a1 - 1));
+    try {
+      blocks.push_back(gdem::compute_rheology(sb, lb, ro));
+    } catch (const gdem::parameter_error&) {
+    }
+  }
+  auto block_error = [&](const getter& g) {
+    if (blocks.size() < 2)
+      return nan;
+    double m = 0, s2 = 0;
+    for (const auto& x : blocks)
+      m += g(x);
+    m /= double(blocks.size());
+    for (const auto& x : blocks)
+      s2 += (g(x) - m) * (g(x) - m);
+    return std::sqrt(s2 / double(blocks.size() - 1) / double(blocks.size()));
+  };
+  for (const auto& [name, g] : rate_based) {
+    out["steady"][name]["mean"] = flowing ? g(r) : nan;
+    out["steady"][name]["stderr"] = flowing ? block_error(g) : nan;
+  }
+  for (const auto& [name, g] : stress_based) {
+    out["steady"][name]["mean"] = g(r);
+    out["steady"][name]["stderr"] = block_error(g);
+  }
+  // theta_c from the mean fabric against the window's D (degrees).
+  const double theta =
+      flowing ? gdem::to_degrees(gdem::misalignment_angle<double>(fab, r.strain_rate)) : nan;
+  out["steady"]["theta_c_deg"]["mean"] = theta;
+  out["steady"]["theta_c_deg"]["stderr"] = nan;
+  out["window"]["t_start"] = w.front().time;
+  out["window"]["t_end"] = w.back().time;
+  out["window"]["dissipative"] = r.dissipative;
   return out;
 }
 

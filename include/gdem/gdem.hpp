@@ -1,4 +1,4 @@
-// gdem/gdem.hpp — umbrella header: the whole public library.
+// gdem/gdem.hpp — umbrella header: the library (io/ headers are included separately).
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -25,3 +25,9 @@
 #include "gdem/ensemble/constant_volume.hpp"
 #include "gdem/ensemble/per_component_stress.hpp"
 #include "gdem/ensemble/pressure_shear_rate.hpp"
+#include "gdem/fit/power_law.hpp"
+#include "gdem/measure/contacts.hpp"
+#include "gdem/measure/fabric.hpp"
+#include "gdem/measure/rheology.hpp"
+#include "gdem/stats/blocking.hpp"
+#include "gdem/stats/steady_state.hpp"

@@ -201,13 +201,22 @@ public:
   }
 
   /// Reorder particles (new slot k holds old particle order[k]); histories follow particle ids.
+  /// Forces, torques and stress are permuted, not recomputed (a force pass would advance the
+  /// tangential springs once more and re-evaluate the damping at end-of-step velocities); the pair
+  /// list is remapped to the new slots and rebuilt, histories by id, at the next force pass.
   void reorder(const std::vector<std::size_t>& order) {
-    history_.save(pairs_, p_.id);
-    saved_pending_ = true;
+    const std::size_t n = p_.size();
+    detail::require(order.size() == n, "reorder.order", "must be a permutation of the slots");
+    std::vector<std::uint32_t> slot(n, static_cast<std::uint32_t>(n));
+    for (std::size_t k = 0; k < n; ++k) {
+      detail::require(order[k] < n && slot[order[k]] == n, "reorder.order",
+                      "must be a permutation of the slots");
+      slot[order[k]] = static_cast<std::uint32_t>(k);
+    }
     p_.permute(order);
+    for (auto& pr : pairs_)
+      pr = {slot[pr.i], slot[pr.j]};
     force_rebuild_ = true;
-    compute_forces();
-    compute_stress();
   }
 
   /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
@@ -279,9 +288,9 @@ public:
   /// One touching pair as seen by a sampling pass.
   struct contact_sample {
     std::uint32_t i, j;
-    vec3<T> normal;  ///< unit normal from j to i
-    vec3<T> branch;  ///< r_ij (minimum image)
-    T normal_force;  ///< F_n, damping included (> 0: force bearing)
+    vec3<T> normal; ///< unit normal from j to i
+    vec3<T> branch; ///< r_ij (minimum image)
+    T normal_force; ///< F_n, damping included (> 0: force bearing)
   };
 
   /// A cheap pass over the pair list for sampling steps (fabric, coordination): every touching

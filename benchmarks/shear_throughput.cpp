@@ -1,0 +1,199 @@
+// shear_throughput — macro benchmark (issue 5 item 2): constant-volume simple shear of a dense,
+// frictional, polydisperse packing with the paper's contact parameters, timed over a fixed number
+// of steps, reported in LAMMPS's units (atom-steps/s = N * steps / loop time).
+//
+// Preparation (skipped with --state FILE when FILE exists; written to FILE otherwise), modelled on
+// ../shared/anchors/lammps/shear_const_volume.in: random insertion at phi = 0.1, isotropic
+// compression at an imposed rate to --phi in --comp-steps steps with frictionless Hooke contacts,
+// --relax-steps steps at fixed cell, then --prep-steps steps of shear at --erate with the
+// production law (default 78000 steps = strain 3, as bench.sh).
+//
+// Timed part: exactly --steps steps of gdem::constant_volume(erate) with gdem::hooke
+// (calibrate_hooke(mu), dt = 0.02 tc), gdem::verlet_list(skin). Single threaded.
+//
+//   shear_throughput [--particles N] [--steps S] [--phi 0.58] [--erate 8.68e-4] [--mu 0.3]
+//                    [--skin 0.2] [--prep-steps 78000] [--comp-steps 20000] [--relax-steps 5000]
+//                    [--seed 4242] [--state FILE]
+#include <gdem/gdem.hpp>
+#include <gdem/io/checkpoint.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+namespace {
+
+using T = double;
+
+struct options {
+  std::size_t particles = 2000;
+  std::uint64_t steps = 20000;
+  T phi = 0.58;
+  T erate = 8.68e-4;
+  T mu = 0.3;
+  T skin = 0.2;
+  std::uint64_t prep_steps = 78000;
+  std::uint64_t comp_steps = 20000;
+  std::uint64_t relax_steps = 5000;
+  std::uint64_t seed = 4242;
+  std::string state;
+};
+
+[[noreturn]] void usage(const char* msg) {
+  std::cerr << "shear_throughput: " << msg
+            << "\nusage: shear_throughput [--particles N] [--steps S] [--phi F] [--erate R] "
+               "[--mu M] [--skin S] [--prep-steps K] [--comp-steps K] [--relax-steps K] "
+               "[--seed K] [--state FILE]\n";
+  std::exit(2);
+}
+
+options parse(int argc, char** argv) {
+  options o;
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "--help" || a == "-h")
+      usage("help");
+    if (k + 1 >= argc)
+      usage(("missing value after " + a).c_str());
+    const std::string v = argv[++k];
+    try {
+      if (a == "--particles")
+        o.particles = std::stoul(v);
+      else if (a == "--steps")
+        o.steps = std::stoull(v);
+      else if (a == "--phi")
+        o.phi = std::stod(v);
+      else if (a == "--erate")
+        o.erate = std::stod(v);
+      else if (a == "--mu")
+        o.mu = std::stod(v);
+      else if (a == "--skin")
+        o.skin = std::stod(v);
+      else if (a == "--prep-steps")
+        o.prep_steps = std::stoull(v);
+      else if (a == "--comp-steps")
+        o.comp_steps = std::stoull(v);
+      else if (a == "--relax-steps")
+        o.relax_steps = std::stoull(v);
+      else if (a == "--seed")
+        o.seed = std::stoull(v);
+      else if (a == "--state")
+        o.state = v;
+      else
+        usage(("unknown option " + a).c_str());
+    } catch (const std::logic_error&) {
+      usage(("bad value '" + v + "' for " + a).c_str());
+    }
+  }
+  if (o.particles < 2 || o.comp_steps < 1)
+    usage("need --particles >= 2 and --comp-steps >= 1");
+  return o;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Random insertion, frictionless compression to phi, relaxation, shear with the production law.
+gdem::io::checkpoint<T> prepare(const options& o, const gdem::hooke_calibration<T>& cal) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto [p, cell] = gdem::random_packing<T>(
+      {.particles = o.particles, .volume_fraction = T(0.1), .seed = o.seed});
+  const T phi0 = p.total_solid_volume() / cell.volume();
+  // phi(t) = phi0 exp(3 rate t): the rate that lands on o.phi after comp_steps steps.
+  const T rate = std::log(o.phi / phi0) / (3 * T(o.comp_steps) * cal.dt);
+  auto cal0 = cal;
+  cal0.mu_s = 0;
+  gdem::simulation comp(std::move(p), std::move(cell), gdem::hooke<T>(gdem::to_hooke_params(cal0)),
+                        gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()),
+                        gdem::verlet_list<T>(o.skin), cal.dt);
+  comp.run(o.comp_steps);
+  comp.ensemble().set_velocity_gradient(gdem::mat3<T>::Zero());
+  comp.run(o.relax_steps);
+  std::cout << "# prepared: compression " << o.comp_steps << " + relaxation " << o.relax_steps
+            << " steps (mu = 0): phi = " << comp.solid_volume_fraction()
+            << ", p = " << comp.pressure() << "\n";
+  gdem::simulation shear(comp.state(), comp.cell(), gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                         gdem::constant_volume<T>(o.erate), gdem::verlet_list<T>(o.skin), cal.dt);
+  shear.run(o.prep_steps);
+  std::cout << "# prepared: shear " << o.prep_steps << " steps (strain "
+            << o.erate * cal.dt * T(o.prep_steps) << ", mu = " << o.mu
+            << "): p = " << shear.pressure()
+            << ", mu_eff = -sxy/p = " << -shear.stress()(0, 1) / shear.pressure()
+            << ", Z = " << 2.0 * double(shear.contact_count()) / double(o.particles) << " in "
+            << seconds_since(t0) << " s\n";
+  return {shear.state(), shear.cell(), T(0), 0};
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const options o = parse(argc, argv);
+    const auto cal = gdem::calibrate_hooke<T>(o.mu);
+    gdem::io::checkpoint<T> ck;
+    if (!o.state.empty() && std::filesystem::exists(o.state)) {
+      ck = gdem::io::read_checkpoint<T>(o.state);
+      std::cout << "# loaded state " << o.state << " (" << ck.p.size() << " particles)\n";
+      if (ck.p.size() != o.particles)
+        usage("--particles does not match the state file");
+    } else {
+      ck = prepare(o, cal);
+      if (!o.state.empty()) {
+        gdem::io::write_checkpoint(o.state, ck.p, ck.cell, T(0), 0);
+        std::cout << "# wrote state " << o.state << "\n";
+      }
+    }
+    const std::size_t n = ck.p.size();
+    gdem::simulation sim(std::move(ck.p), std::move(ck.cell),
+                         gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                         gdem::constant_volume<T>(o.erate), gdem::verlet_list<T>(o.skin), cal.dt);
+    const T phi = sim.solid_volume_fraction();
+    const std::size_t rebuilds0 = sim.neighbour().rebuild_count();
+    const std::size_t flips0 = sim.flip_count();
+    sim.enable_timings(true);
+    sim.reset_timings();
+    const std::clock_t c0 = std::clock();
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run(o.steps);
+    const double loop = seconds_since(t0);
+    // CPU use as LAMMPS reports it: below 100% means the process was descheduled (shared machine).
+    const double cpu_pct = 100.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / loop;
+    const auto& tm = sim.timings();
+    const std::size_t rebuilds = sim.neighbour().rebuild_count() - rebuilds0;
+    const double atom_steps = double(n) * double(o.steps) / loop;
+    const double integ = tm.total - tm.neighbour - tm.forces - tm.ensemble;
+    auto pct = [&](double x) { return 100.0 * x / loop; };
+    std::printf(
+        "# gdem shear_throughput: N = %zu, phi = %.4f, erate = %.4g, mu = %.3g, skin = %.3g, "
+        "dt = %.7g (0.02 tc), hooke, verlet_list, constant_volume, 1 thread\n",
+        n, phi, o.erate, o.mu, o.skin, cal.dt);
+    std::printf("Loop time of %.6g s for %llu steps with %zu atoms\n", loop,
+                static_cast<unsigned long long>(o.steps), n);
+    std::printf("atom-steps/s = %.6e   (%.1f%% CPU use)\n", atom_steps, cpu_pct);
+    std::printf("neighbour rebuilds = %zu (every %.1f steps), flips = %zu, pairs in list = %zu, "
+                "contacts = %zu (Z = %.3f), p = %.6g, mu_eff = %.4f\n",
+                rebuilds, rebuilds ? double(o.steps) / double(rebuilds) : 0.0,
+                sim.flip_count() - flips0, sim.pairs().size(), sim.contact_count(),
+                2.0 * double(sim.contact_count()) / double(n), sim.pressure(),
+                -sim.stress()(0, 1) / sim.pressure());
+    std::printf("time split (%% of loop): forces %.2f  neighbour %.2f  integration %.2f  "
+                "ensemble+stress %.2f  untimed %.2f\n",
+                pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
+                pct(loop - tm.total));
+    std::printf(
+        "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e rebuilds=%zu "
+        "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f cpu_pct=%.1f\n",
+        n, static_cast<unsigned long long>(o.steps), loop, atom_steps, rebuilds, pct(tm.forces),
+        pct(tm.neighbour), pct(integ), pct(tm.ensemble),
+        2.0 * double(sim.contact_count()) / double(n), cpu_pct);
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "shear_throughput: " << e.what() << "\n";
+    return 1;
+  }
+}
