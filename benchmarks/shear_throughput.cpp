@@ -41,13 +41,17 @@ struct options {
   std::uint64_t relax_steps = 5000;
   std::uint64_t seed = 4242;
   std::string state;
+  unsigned threads = 1;
+  std::size_t sort_every = 8;
+  std::string ensemble = "constant_volume";
 };
 
 [[noreturn]] void usage(const char* msg) {
   std::cerr << "shear_throughput: " << msg
             << "\nusage: shear_throughput [--particles N] [--steps S] [--phi F] [--erate R] "
                "[--mu M] [--skin S] [--prep-steps K] [--comp-steps K] [--relax-steps K] "
-               "[--seed K] [--state FILE]\n";
+               "[--seed K] [--state FILE] [--threads T] [--sort-every K] "
+               "[--ensemble constant_volume|constant_stress|pressure_shear_rate]\n";
   std::exit(2);
 }
 
@@ -83,6 +87,12 @@ options parse(int argc, char** argv) {
         o.seed = std::stoull(v);
       else if (a == "--state")
         o.state = v;
+      else if (a == "--threads")
+        o.threads = static_cast<unsigned>(std::stoul(v));
+      else if (a == "--sort-every")
+        o.sort_every = std::stoul(v);
+      else if (a == "--ensemble")
+        o.ensemble = v;
       else
         usage(("unknown option " + a).c_str());
     } catch (const std::logic_error&) {
@@ -129,6 +139,58 @@ gdem::io::checkpoint<T> prepare(const options& o, const gdem::hooke_calibration<
   return {shear.state(), shear.cell(), T(0), 0};
 }
 
+/// Time o.steps steps of the prepared state under ensemble `ens`.
+template <class Ens>
+void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_calibration<T>& cal,
+             const Ens& ens) {
+  const std::size_t n = ck.p.size();
+  gdem::step_options<T> so;
+  so.dt = cal.dt;
+  so.threads = o.threads;
+  so.sort_every = o.sort_every;
+  gdem::simulation sim(std::move(ck.p), std::move(ck.cell),
+                       gdem::hooke<T>(gdem::to_hooke_params(cal)), ens,
+                       gdem::verlet_list<T>(o.skin), so);
+  const T phi = sim.solid_volume_fraction();
+  const std::size_t rebuilds0 = sim.neighbour().rebuild_count();
+  const std::size_t flips0 = sim.flip_count();
+  sim.enable_timings(true);
+  sim.reset_timings();
+  const std::clock_t c0 = std::clock();
+  const auto t0 = std::chrono::steady_clock::now();
+  sim.run(o.steps);
+  const double loop = seconds_since(t0);
+  // CPU use as LAMMPS reports it: below 100% means the process was descheduled (shared machine).
+  const double cpu_pct = 100.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / loop;
+  const auto& tm = sim.timings();
+  const std::size_t rebuilds = sim.neighbour().rebuild_count() - rebuilds0;
+  const double atom_steps = double(n) * double(o.steps) / loop;
+  const double integ = tm.total - tm.neighbour - tm.forces - tm.ensemble;
+  auto pct = [&](double x) { return 100.0 * x / loop; };
+  std::printf("# gdem shear_throughput: N = %zu, phi = %.4f, erate = %.4g, mu = %.3g, skin = %.3g, "
+              "dt = %.7g (0.02 tc), hooke, verlet_list, %s, %u thread(s), sort every %zu builds\n",
+              n, phi, o.erate, o.mu, o.skin, cal.dt, Ens::name, o.threads, o.sort_every);
+  std::printf("Loop time of %.6g s for %llu steps with %zu atoms\n", loop,
+              static_cast<unsigned long long>(o.steps), n);
+  std::printf("atom-steps/s = %.6e   (%.1f%% CPU use)\n", atom_steps, cpu_pct);
+  std::printf("neighbour rebuilds = %zu (every %.1f steps), flips = %zu, pairs in list = %zu, "
+              "contacts = %zu (Z = %.3f), p = %.6g, mu_eff = %.4f\n",
+              rebuilds, rebuilds ? double(o.steps) / double(rebuilds) : 0.0,
+              sim.flip_count() - flips0, sim.pairs().size(), sim.contact_count(),
+              2.0 * double(sim.contact_count()) / double(n), sim.pressure(),
+              -sim.stress()(0, 1) / sim.pressure());
+  std::printf("time split (%% of loop): forces %.2f  neighbour %.2f  integration %.2f  "
+              "ensemble+stress %.2f  untimed %.2f\n",
+              pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
+              pct(loop - tm.total));
+  std::printf(
+      "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e rebuilds=%zu "
+      "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f cpu_pct=%.1f\n",
+      n, static_cast<unsigned long long>(o.steps), loop, atom_steps, rebuilds, pct(tm.forces),
+      pct(tm.neighbour), pct(integ), pct(tm.ensemble),
+      2.0 * double(sim.contact_count()) / double(n), cpu_pct);
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
@@ -148,49 +210,20 @@ int main(int argc, char** argv) {
         std::cout << "# wrote state " << o.state << "\n";
       }
     }
-    const std::size_t n = ck.p.size();
-    gdem::simulation sim(std::move(ck.p), std::move(ck.cell),
-                         gdem::hooke<T>(gdem::to_hooke_params(cal)),
-                         gdem::constant_volume<T>(o.erate), gdem::verlet_list<T>(o.skin), cal.dt);
-    const T phi = sim.solid_volume_fraction();
-    const std::size_t rebuilds0 = sim.neighbour().rebuild_count();
-    const std::size_t flips0 = sim.flip_count();
-    sim.enable_timings(true);
-    sim.reset_timings();
-    const std::clock_t c0 = std::clock();
-    const auto t0 = std::chrono::steady_clock::now();
-    sim.run(o.steps);
-    const double loop = seconds_since(t0);
-    // CPU use as LAMMPS reports it: below 100% means the process was descheduled (shared machine).
-    const double cpu_pct = 100.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / loop;
-    const auto& tm = sim.timings();
-    const std::size_t rebuilds = sim.neighbour().rebuild_count() - rebuilds0;
-    const double atom_steps = double(n) * double(o.steps) / loop;
-    const double integ = tm.total - tm.neighbour - tm.forces - tm.ensemble;
-    auto pct = [&](double x) { return 100.0 * x / loop; };
-    std::printf(
-        "# gdem shear_throughput: N = %zu, phi = %.4f, erate = %.4g, mu = %.3g, skin = %.3g, "
-        "dt = %.7g (0.02 tc), hooke, verlet_list, constant_volume, 1 thread\n",
-        n, phi, o.erate, o.mu, o.skin, cal.dt);
-    std::printf("Loop time of %.6g s for %llu steps with %zu atoms\n", loop,
-                static_cast<unsigned long long>(o.steps), n);
-    std::printf("atom-steps/s = %.6e   (%.1f%% CPU use)\n", atom_steps, cpu_pct);
-    std::printf("neighbour rebuilds = %zu (every %.1f steps), flips = %zu, pairs in list = %zu, "
-                "contacts = %zu (Z = %.3f), p = %.6g, mu_eff = %.4f\n",
-                rebuilds, rebuilds ? double(o.steps) / double(rebuilds) : 0.0,
-                sim.flip_count() - flips0, sim.pairs().size(), sim.contact_count(),
-                2.0 * double(sim.contact_count()) / double(n), sim.pressure(),
-                -sim.stress()(0, 1) / sim.pressure());
-    std::printf("time split (%% of loop): forces %.2f  neighbour %.2f  integration %.2f  "
-                "ensemble+stress %.2f  untimed %.2f\n",
-                pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
-                pct(loop - tm.total));
-    std::printf(
-        "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e rebuilds=%zu "
-        "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f cpu_pct=%.1f\n",
-        n, static_cast<unsigned long long>(o.steps), loop, atom_steps, rebuilds, pct(tm.forces),
-        pct(tm.neighbour), pct(integ), pct(tm.ensemble),
-        2.0 * double(sim.contact_count()) / double(n), cpu_pct);
+    if (o.ensemble == "constant_volume")
+      measure(std::move(ck), o, cal, gdem::constant_volume<T>(o.erate));
+    else if (o.ensemble == "pressure_shear_rate") {
+      gdem::stress_control<T> sc{1e-4, 0, 0, o.erate};
+      gdem::pressure_shear_rate<T> e(sc);
+      e.for_particles(ck.p.size());
+      measure(std::move(ck), o, cal, e);
+    } else if (o.ensemble == "constant_stress") {
+      gdem::stress_control<T> sc{1e-4, 0.45e-4, 0, 0};
+      gdem::constant_stress<T> e(sc);
+      e.for_particles(ck.p.size());
+      measure(std::move(ck), o, cal, e);
+    } else
+      usage("unknown --ensemble");
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "shear_throughput: " << e.what() << "\n";

@@ -20,22 +20,22 @@ namespace gdem {
 /// Pair geometry and kinematics handed to a contact law (THEORY.md section 2).
 template <scalar T>
 struct contact_geometry {
-  vec3<T> n;   ///< unit normal r_ij / |r_ij|, pointing from j to i
-  T dist;      ///< |r_ij|
-  T delta;     ///< overlap (R_i + R_j) - |r_ij| > 0
-  T ri, rj;    ///< radii
-  T meff;      ///< effective mass m_i m_j / (m_i + m_j)
-  vec3<T> vij; ///< relative velocity v'_i - v'_j + L r_ij (affine term included)
+  vec3<T> n;      ///< unit normal r_ij / |r_ij|, pointing from j to i
+  T dist;         ///< |r_ij|
+  T delta;        ///< overlap (R_i + R_j) - |r_ij| > 0
+  T ri, rj;       ///< radii
+  T meff;         ///< effective mass m_i m_j / (m_i + m_j)
+  vec3<T> vij;    ///< relative velocity v'_i - v'_j + L r_ij (affine term included)
   vec3<T> wi, wj; ///< angular velocities (unused when !needs_spin)
 };
 
 /// What a law returns: the force on i (the force on j is its negative) and the torques.
 template <scalar T>
 struct contact_result {
-  vec3<T> force_i;   ///< total contact force on i from j
-  vec3<T> torque_i;  ///< torque on i
-  vec3<T> torque_j;  ///< torque on j
-  T normal_force;    ///< signed total normal force F_n (damping included; > 0 is repulsive)
+  vec3<T> force_i;  ///< total contact force on i from j
+  vec3<T> torque_i; ///< torque on i
+  vec3<T> torque_j; ///< torque on j
+  T normal_force;   ///< signed total normal force F_n (damping included; > 0 is repulsive)
 };
 
 /// Empty per-contact state for laws without history.
@@ -54,8 +54,9 @@ concept contact_law = requires(const C& law, const contact_geometry<typename C::
   { law.energy(g, h) } -> std::convertible_to<typename C::scalar_type>;
   { C::is_active(h) } -> std::convertible_to<bool>;
   { C::reversed(h) } -> std::same_as<typename C::history_type>;
-  { law.max_frequency(typename C::scalar_type{}, typename C::scalar_type{}) }
-    -> std::convertible_to<typename C::scalar_type>;
+  {
+    law.max_frequency(typename C::scalar_type{}, typename C::scalar_type{})
+    } -> std::convertible_to<typename C::scalar_type>;
 };
 
 /// Lever arms of the tangential force (THEORY.md section 2).
@@ -66,7 +67,8 @@ enum class lever_arm {
 
 namespace detail {
 template <scalar T>
-constexpr void lever_arms(const contact_geometry<T>& g, lever_arm mode, T& li, T& lj) noexcept {
+GDEM_ALWAYS_INLINE constexpr void lever_arms(const contact_geometry<T>& g, lever_arm mode, T& li,
+                                             T& lj) noexcept {
   if (mode == lever_arm::proportional) {
     const T inv = g.dist / (g.ri + g.rj);
     li = g.ri * inv;

@@ -32,7 +32,8 @@ struct frictionless {
   }
   [[nodiscard]] const params& parameters() const noexcept { return p_; }
 
-  contact_result<T> evaluate(const contact_geometry<T>& g, history_type&, T) const noexcept {
+  GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type&,
+                                                T) const noexcept {
     const T fn = p_.kn * g.delta - p_.gamma_n * g.meff * g.vij.dot(g.n);
     return {fn * g.n, vec3<T>::Zero(), vec3<T>::Zero(), fn};
   }

@@ -47,7 +47,8 @@ struct hertz_mindlin {
   }
   [[nodiscard]] const params& parameters() const noexcept { return p_; }
 
-  contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u, T dt) const noexcept {
+  GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u,
+                                                T dt) const noexcept {
     const T poly = std::sqrt(g.delta * g.ri * g.rj / (g.ri + g.rj));
     const T vn = g.vij.dot(g.n);
     const T fn = poly * (p_.kn * g.delta - p_.gamma_n * g.meff * vn);

@@ -55,7 +55,8 @@ struct hooke {
 
   [[nodiscard]] const params& parameters() const noexcept { return p_; }
 
-  contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u, T dt) const noexcept {
+  GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u,
+                                                T dt) const noexcept {
     const T vn = g.vij.dot(g.n);
     const T fn = p_.kn * g.delta - p_.gamma_n * g.meff * vn;
     T li, lj;
@@ -111,7 +112,8 @@ struct hooke_calibration {
 };
 
 /// tc = pi / sqrt(kn/me - gamma_n^2/4) with gamma_n = g / tc  =>  tc = sqrt((pi^2 + g^2/4) me/kn).
-/// Defaults give the paper's set-up: tc = 2.228464, gamma_n = 0.224370, dt = 0.0445693, e_n = 0.7788.
+/// Defaults give the paper's set-up: tc = 2.228464, gamma_n = 0.224370, dt = 0.0445693, e_n =
+/// 0.7788.
 template <scalar T = double>
 hooke_calibration<T> calibrate_hooke(T mu_s = T(0.3), T kn = T(1), T m_ref = T(1),
                                      T gamma_n_tc = T(0.5), T kt_over_kn = T(1),
@@ -126,7 +128,13 @@ hooke_calibration<T> calibrate_hooke(T mu_s = T(0.3), T kn = T(1), T m_ref = T(1
   const T me = m_ref / T(2);
   const T tc = std::sqrt((pi * pi + gamma_n_tc * gamma_n_tc / T(4)) * me / kn);
   const T gn = gamma_n_tc / tc;
-  return {kn,  kt_over_kn * kn, gn, gamma_t_over_gamma_n * gn, mu_s, tc, dt_over_tc * tc,
+  return {kn,
+          kt_over_kn * kn,
+          gn,
+          gamma_t_over_gamma_n * gn,
+          mu_s,
+          tc,
+          dt_over_tc * tc,
           std::exp(-gamma_n_tc / T(2))};
 }
 

@@ -85,14 +85,36 @@ public:
   [[nodiscard]] vec3<T> to_real(const vec3<T>& s) const noexcept { return h_ * s; }
   [[nodiscard]] vec3<T> to_reduced(const vec3<T>& r) const noexcept { return h_inv_ * r; }
 
-  /// Map a reduced coordinate into [0,1).
+  /// Map a reduced coordinate into [0,1). Fast path for points at most one period outside.
   [[nodiscard]] static vec3<T> wrap(vec3<T> s) noexcept {
     for (int k = 0; k < 3; ++k) {
-      s[k] -= std::floor(s[k]);
-      if (s[k] >= T(1)) // floor rounding for tiny negative values
-        s[k] = T(0);
+      if (s[k] < T(0))
+        s[k] += T(1);
+      else if (s[k] >= T(1))
+        s[k] -= T(1);
+      if (!(s[k] >= T(0) && s[k] < T(1))) { // far outside (or NaN): general case
+        s[k] -= std::floor(s[k]);
+        if (s[k] >= T(1)) // floor rounding for tiny negative values
+          s[k] = T(0);
+      }
     }
     return s;
+  }
+
+  /// Minimum-image reduced separation for wrapped coordinates (both in [0,1)): the difference
+  /// lies in (-1, 1), so round() is d > 1/2 minus d < -1/2 (branch-free, no libm call).
+  [[nodiscard]] static vec3<T> min_image_reduced_wrapped(const vec3<T>& si,
+                                                         const vec3<T>& sj) noexcept {
+    vec3<T> d = si - sj;
+    for (int k = 0; k < 3; ++k)
+      d[k] -= T(d[k] > T(0.5)) - T(d[k] < T(-0.5));
+    return d;
+  }
+
+  /// H d for upper-triangular H (6 multiplications).
+  [[nodiscard]] vec3<T> to_real_fast(const vec3<T>& d) const noexcept {
+    return {h_(0, 0) * d[0] + h_(0, 1) * d[1] + h_(0, 2) * d[2], h_(1, 1) * d[1] + h_(1, 2) * d[2],
+            h_(2, 2) * d[2]};
   }
 
   /// Minimum-image reduced separation s_i - s_j - round(s_i - s_j).

@@ -18,6 +18,7 @@ namespace gdem {
 
 template <scalar T = double>
 struct particles {
+  static_assert(sizeof(vec3<T>) == 3 * sizeof(T), "vec3 must be three packed scalars");
   using scalar_type = T;
   using vec_array = std::vector<vec3<T>, Eigen::aligned_allocator<vec3<T>>>;
 

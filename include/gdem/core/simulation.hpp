@@ -22,11 +22,17 @@
 #include "gdem/ensemble/concepts.hpp"
 #include "gdem/neighbour/concepts.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <sstream>
 #include <utility>
+#include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace gdem {
 
@@ -37,6 +43,10 @@ struct step_options {
   T flip_threshold = T(0.6); ///< flip when |tilt| exceeds this fraction of its length
   bool flips = true;         ///< lattice reduction on (keep the cell reduced in unbounded shear)
   T max_dt_omega = T(0.5);   ///< reject dt * omega_max above this (Verlet is unstable at 2)
+  unsigned threads = 1;      ///< force-loop threads (OpenMP); results depend on this count only
+  /// Spatially sort particles every this many neighbour-list builds (0: never). Sorting changes
+  /// particle slots (ids stay; histories follow ids): off by default so slots are stable.
+  std::size_t sort_every = 0;
 };
 
 /// Throws parameter_error("run.dt") unless dt * omega_max <= max_dt_omega, with omega_max the
@@ -100,6 +110,9 @@ public:
       : p_(std::move(p)), cell_(std::move(cell)), law_(std::move(law)), ens_(std::move(ens)),
         nb_(std::move(nb)), opt_(opt) {
     validate();
+    builds_since_sort_ = opt_.sort_every > 0 ? opt_.sort_every - 1 : 0;
+    for (auto& x : p_.s)
+      x = triclinic_cell<T>::wrap(x);
     force_rebuild_ = true;
     compute_forces();
     compute_stress();
@@ -147,32 +160,34 @@ public:
         a.diagonal().array() += l.trace() / T(3 * p_.size());
       scale = expm<T>(-a * h);
     }
-    const std::size_t n = p_.size();
     const mat3<T> hmid_inv =
         moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (moving)
-        p_.v[i] = scale * p_.v[i];
-      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-      if constexpr (Law::needs_spin)
-        p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-      p_.s[i] += dt * (hmid_inv * p_.v[i]);
-    }
+    // Kick, drift and wrap in one pass (a flip below re-maps and re-wraps).
+    for_particles([&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (moving)
+          p_.v[i] = scale * p_.v[i];
+        p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+        if constexpr (Law::needs_spin)
+          p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+        p_.s[i] = triclinic_cell<T>::wrap(p_.s[i] + dt * (hmid_inv * p_.v[i]));
+      }
+    });
     if (moving) {
       cell_.set_h(h_new);
       if (opt_.flips && cell_.needs_flip(opt_.flip_threshold))
         flip();
     }
-    for (std::size_t i = 0; i < n; ++i)
-      p_.s[i] = triclinic_cell<T>::wrap(p_.s[i]);
     compute_forces();
-    for (std::size_t i = 0; i < n; ++i) {
-      p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-      if constexpr (Law::needs_spin)
-        p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-      if (moving)
-        p_.v[i] = scale * p_.v[i];
-    }
+    for_particles([&](std::size_t i0, std::size_t i1) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
+        if constexpr (Law::needs_spin)
+          p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
+        if (moving)
+          p_.v[i] = scale * p_.v[i];
+      }
+    });
     {
       const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
       compute_stress();
@@ -226,63 +241,70 @@ public:
   void compute_forces(T history_dt) {
     {
       const detail::scoped_timer t_nb(timer(&step_timings::neighbour));
-      if (nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_)) {
-        if (!saved_pending_)
-          history_.save(pairs_, p_.id);
-        pairs_.swap(scratch_pairs_);
-        history_.restore(pairs_, p_.id);
-        saved_pending_ = false;
+      update_pairs();
+      // The first build sorts (builds_since_sort_ starts at sort_every - 1).
+      if (opt_.sort_every > 0 && rebuilt_ && ++builds_since_sort_ >= opt_.sort_every) {
+        // Spatial sorting keeps partners close in memory; the list is rebuilt for the new order.
+        builds_since_sort_ = 0;
+        spatial_sort();
+        update_pairs();
       }
     }
     const detail::scoped_timer t_forces(timer(&step_timings::forces));
-    force_rebuild_ = false;
     const std::size_t n = p_.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      p_.f[i].setZero();
-      p_.torque[i].setZero();
+    pack_positions();
+    const int nt = threads_for(pairs_.size());
+    if (nt <= 1) {
+      pair_totals tot;
+      accumulate(0, pairs_.size(), p_.f.data(), p_.torque.data(), true, history_dt, tot, touched_);
+      virial_ = tot.virial;
+      contacts_ = tot.touching;
+      force_bearing_ = tot.bearing;
+      return;
     }
-    const mat3<T> l = ens_.velocity_gradient();
-    const mat3<T>& hm = cell_.h();
-    auto& hist = history_.values();
-    mat3<T> virial = mat3<T>::Zero();
-    std::size_t touching = 0, bearing = 0;
-    for (std::size_t k = 0; k < pairs_.size(); ++k) {
-      const std::uint32_t i = pairs_[k].i, j = pairs_[k].j;
-      const vec3<T> r = hm * triclinic_cell<T>::min_image_reduced(p_.s[i], p_.s[j]);
-      const T d2 = r.squaredNorm();
-      const T rsum = p_.radius[i] + p_.radius[j];
-      if (d2 >= rsum * rsum) {
-        if constexpr (Law::has_history)
-          hist[k].setZero();
-        continue;
+    // Deterministic threads: fixed contiguous chunks of the pair list, one force buffer per
+    // thread, reduced in thread order (the result depends on the thread count only).
+    buffers_.resize(static_cast<std::size_t>(nt));
+    std::vector<pair_totals> tot(static_cast<std::size_t>(nt));
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(nt)
+#endif
+    {
+#if defined(_OPENMP)
+      const int t = omp_get_thread_num();
+#else
+      const int t = 0;
+#endif
+      auto& b = buffers_[static_cast<std::size_t>(t)];
+      b.f.resize(n);
+      b.torque.resize(n);
+      const std::size_t m = pairs_.size();
+      const std::size_t k0 = m * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+      const std::size_t k1 = m * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+      accumulate(k0, k1, b.f.data(), b.torque.data(), true, history_dt,
+                 tot[static_cast<std::size_t>(t)], b.touched);
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+      const std::size_t i0 = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
+      const std::size_t i1 = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+      for (std::size_t i = i0; i < i1; ++i) {
+        vec3<T> f = buffers_[0].f[i], tq = buffers_[0].torque[i];
+        for (std::size_t q = 1; q < buffers_.size(); ++q) {
+          f += buffers_[q].f[i];
+          tq += buffers_[q].torque[i];
+        }
+        p_.f[i] = f;
+        p_.torque[i] = tq;
       }
-      const T dist = std::sqrt(d2);
-      contact_geometry<T> g;
-      g.n = r / dist;
-      g.dist = dist;
-      g.delta = rsum - dist;
-      g.ri = p_.radius[i];
-      g.rj = p_.radius[j];
-      g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
-      g.vij = p_.v[i] - p_.v[j] + l * r;
-      if constexpr (Law::needs_spin) {
-        g.wi = p_.w[i];
-        g.wj = p_.w[j];
-      }
-      const contact_result<T> c = law_.evaluate(g, hist[k], history_dt);
-      p_.f[i] += c.force_i;
-      p_.f[j] -= c.force_i;
-      if constexpr (Law::needs_spin) {
-        p_.torque[i] += c.torque_i;
-        p_.torque[j] += c.torque_j;
-      }
-      virial.noalias() += r * c.force_i.transpose();
-      ++touching;
-      bearing += c.normal_force > T(0) ? 1 : 0;
     }
-    virial_ = virial;
-    contacts_ = touching;
-    force_bearing_ = bearing;
+    virial_.setZero();
+    contacts_ = force_bearing_ = 0;
+    for (const auto& x : tot) {
+      virial_ += x.virial;
+      contacts_ += x.touching;
+      force_bearing_ += x.bearing;
+    }
   }
 
   /// One touching pair as seen by a sampling pass.
@@ -325,38 +347,84 @@ public:
   }
 
   // ---- observables ------------------------------------------------------------------------------
-  [[nodiscard]] const particles<T>& state() const noexcept { return p_; }
+  [[nodiscard]] const particles<T>& state() const noexcept {
+    return p_;
+  }
   /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
-  [[nodiscard]] particles<T>& state() noexcept { return p_; }
+  [[nodiscard]] particles<T>& state() noexcept {
+    return p_;
+  }
   void refresh() {
+    for (auto& x : p_.s)
+      x = triclinic_cell<T>::wrap(x);
     force_rebuild_ = true;
     compute_forces();
     compute_stress();
   }
-  [[nodiscard]] const triclinic_cell<T>& cell() const noexcept { return cell_; }
+  [[nodiscard]] const triclinic_cell<T>& cell() const noexcept {
+    return cell_;
+  }
   /// Make the current cell the reference of the deformation gradient (F = I from now on).
-  void reset_deformation_reference() { cell_.reset(cell_.h()); }
-  [[nodiscard]] const Law& law() const noexcept { return law_; }
-  [[nodiscard]] Ensemble& ensemble() noexcept { return ens_; }
-  [[nodiscard]] const Ensemble& ensemble() const noexcept { return ens_; }
-  [[nodiscard]] const Neighbour& neighbour() const noexcept { return nb_; }
-  [[nodiscard]] const pair_vector& pairs() const noexcept { return pairs_; }
-  [[nodiscard]] const contact_history<Law>& history() const noexcept { return history_; }
-  [[nodiscard]] const step_options<T>& options() const noexcept { return opt_; }
+  void reset_deformation_reference() {
+    cell_.reset(cell_.h());
+  }
+  [[nodiscard]] const Law& law() const noexcept {
+    return law_;
+  }
+  [[nodiscard]] Ensemble& ensemble() noexcept {
+    return ens_;
+  }
+  [[nodiscard]] const Ensemble& ensemble() const noexcept {
+    return ens_;
+  }
+  [[nodiscard]] const Neighbour& neighbour() const noexcept {
+    return nb_;
+  }
+  [[nodiscard]] const pair_vector& pairs() const noexcept {
+    return pairs_;
+  }
+  [[nodiscard]] const contact_history<Law>& history() const noexcept {
+    return history_;
+  }
+  [[nodiscard]] const step_options<T>& options() const noexcept {
+    return opt_;
+  }
   /// Optional wall-time split of the step (off by default; see step_timings).
-  void enable_timings(bool on) noexcept { timing_ = on; }
-  void reset_timings() noexcept { timings_ = {}; }
-  [[nodiscard]] const step_timings& timings() const noexcept { return timings_; }
-  [[nodiscard]] T dt() const noexcept { return opt_.dt; }
-  [[nodiscard]] T time() const noexcept { return time_; }
-  [[nodiscard]] std::uint64_t step_count() const noexcept { return steps_; }
-  [[nodiscard]] std::size_t flip_count() const noexcept { return flips_; }
-  [[nodiscard]] T contact_cutoff() const noexcept { return cutoff_; }
+  void enable_timings(bool on) noexcept {
+    timing_ = on;
+  }
+  void reset_timings() noexcept {
+    timings_ = {};
+  }
+  [[nodiscard]] const step_timings& timings() const noexcept {
+    return timings_;
+  }
+  [[nodiscard]] T dt() const noexcept {
+    return opt_.dt;
+  }
+  [[nodiscard]] T time() const noexcept {
+    return time_;
+  }
+  [[nodiscard]] std::uint64_t step_count() const noexcept {
+    return steps_;
+  }
+  [[nodiscard]] std::size_t flip_count() const noexcept {
+    return flips_;
+  }
+  [[nodiscard]] T contact_cutoff() const noexcept {
+    return cutoff_;
+  }
   /// Touching pairs (overlap > 0) and force-bearing ones (F_n > 0) at the last force evaluation.
-  [[nodiscard]] std::size_t contact_count() const noexcept { return contacts_; }
-  [[nodiscard]] std::size_t force_bearing_count() const noexcept { return force_bearing_; }
+  [[nodiscard]] std::size_t contact_count() const noexcept {
+    return contacts_;
+  }
+  [[nodiscard]] std::size_t force_bearing_count() const noexcept {
+    return force_bearing_;
+  }
   /// sum over contacts of r_ij (x) f_ij (not divided by V, not symmetrised).
-  [[nodiscard]] const mat3<T>& contact_virial() const noexcept { return virial_; }
+  [[nodiscard]] const mat3<T>& contact_virial() const noexcept {
+    return virial_;
+  }
   /// sum_i m_i v'_i (x) v'_i.
   [[nodiscard]] mat3<T> kinetic_tensor() const {
     mat3<T> k = mat3<T>::Zero();
@@ -365,8 +433,16 @@ public:
     return k;
   }
   /// Internal stress at the end of the last step (compressive positive, symmetrised).
-  [[nodiscard]] const mat3<T>& stress() const noexcept { return sigma_; }
-  [[nodiscard]] T pressure() const noexcept { return sigma_.trace() / T(3); }
+  [[nodiscard]] const mat3<T>& stress() const {
+    if (!stress_current_) {
+      sigma_ = sym<T>(virial_ + kinetic_tensor()) / cell_.volume();
+      stress_current_ = true;
+    }
+    return sigma_;
+  }
+  [[nodiscard]] T pressure() const {
+    return stress().trace() / T(3);
+  }
 
   [[nodiscard]] T translational_energy() const {
     T e = 0;
@@ -409,7 +485,9 @@ public:
     return translational_energy() + rotational_energy() + potential_energy();
   }
   /// Extended energy: particle energy + the ensemble's cell terms (THEORY.md section 4).
-  [[nodiscard]] T extended_energy() const { return energy() + ens_.cell_energy(cell_); }
+  [[nodiscard]] T extended_energy() const {
+    return energy() + ens_.cell_energy(cell_);
+  }
   /// sum_i m_i v'_i.
   [[nodiscard]] vec3<T> momentum() const {
     vec3<T> m = vec3<T>::Zero();
@@ -417,9 +495,192 @@ public:
       m += p_.mass[i] * p_.v[i];
     return m;
   }
-  [[nodiscard]] T solid_volume_fraction() const { return p_.total_solid_volume() / cell_.volume(); }
+  [[nodiscard]] T solid_volume_fraction() const {
+    return p_.total_solid_volume() / cell_.volume();
+  }
 
 private:
+  struct alignas(32) packed {
+    T x, y, z, r;
+  };
+  struct touch {
+    T rx, ry, rz, d2;
+    std::uint32_t k;
+  };
+  struct pair_totals {
+    mat3<T> virial = mat3<T>::Zero();
+    std::size_t touching = 0, bearing = 0;
+  };
+  struct force_buffer {
+    typename particles<T>::vec_array f, torque;
+    std::vector<touch> touched;
+  };
+
+  int threads_for(std::size_t pairs) const noexcept {
+#if defined(_OPENMP)
+    if (opt_.threads > 1 && pairs >= 4096)
+      return static_cast<int>(opt_.threads);
+#endif
+    (void)pairs;
+    return 1;
+  }
+
+  /// Run f(i0, i1) over the particles: one contiguous range per thread (static partition, so a
+  /// thread works on the same particles in every pass), or one range when single-threaded.
+  template <class F>
+  void for_particles(F&& f) {
+    const std::size_t n = p_.size();
+    const int nt = threads_for(4 * n);
+    if (nt <= 1) {
+      f(std::size_t{0}, n);
+      return;
+    }
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(nt)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto m = static_cast<std::size_t>(nt);
+      f(n * t / m, n * (t + 1) / m);
+    }
+#endif
+  }
+
+  /// Ask the neighbour strategy for the list; remap histories by id after a rebuild.
+  void update_pairs() {
+    rebuilt_ = nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_);
+    if (rebuilt_) {
+      if (!saved_pending_)
+        history_.save(pairs_, p_.id);
+      pairs_.swap(scratch_pairs_);
+      history_.restore(pairs_, p_.id);
+      saved_pending_ = false;
+    }
+    force_rebuild_ = false;
+  }
+
+  /// Order particles by linked-cell bin (z, then y, then x) with a stable counting sort.
+  void spatial_sort() {
+    const std::size_t n = p_.size();
+    const T rc = cutoff_ + nb_.skin();
+    int nb[3];
+    for (int k = 0; k < 3; ++k)
+      nb[k] = std::max(1, static_cast<int>(std::floor(cell_.width(k) / rc)));
+    const std::size_t nbins = static_cast<std::size_t>(nb[0]) * nb[1] * nb[2];
+    if (nbins > 4 * n + 64)
+      return; // too dilute to matter
+    std::vector<std::uint32_t> key(n), start(nbins + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      int b[3];
+      for (int k = 0; k < 3; ++k)
+        b[k] = std::clamp(static_cast<int>(p_.s[i][k] * T(nb[k])), 0, nb[k] - 1);
+      key[i] = static_cast<std::uint32_t>(b[0] + nb[0] * (b[1] + nb[1] * b[2]));
+      ++start[key[i] + 1];
+    }
+    for (std::size_t b = 0; b < nbins; ++b)
+      start[b + 1] += start[b];
+    std::vector<std::size_t> order(n);
+    for (std::size_t i = 0; i < n; ++i)
+      order[start[key[i]]++] = i;
+    reorder(order);
+  }
+
+  /// The fused kernel over pairs [k0, k1): forces and torques into f/tq (zeroed first when
+  /// `zero`), contact virial and counts into tot. Two passes: the first streams the list with the
+  /// packed (s, R) mirror and keeps the touching pairs (branch-free append), zeroing histories of
+  /// pairs that separated; the second evaluates the contact law on the touching pairs only.
+  /// Reduced coordinates are in [0,1), so the minimum image of a reduced difference d in (-1, 1)
+  /// is d - [d > 1/2] + [d < -1/2].
+  void accumulate(std::size_t k0, std::size_t k1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
+                  pair_totals& tot, std::vector<touch>& touched) {
+    const std::size_t n = p_.size();
+    if (zero)
+      for (std::size_t i = 0; i < n; ++i) {
+        f[i].setZero();
+        tq[i].setZero();
+      }
+    const mat3<T>& hm = cell_.h();
+    const T h00 = hm(0, 0), h01 = hm(0, 1), h02 = hm(0, 2), h11 = hm(1, 1), h12 = hm(1, 2),
+            h22 = hm(2, 2);
+    auto& hist = history_.values();
+    const packed* sr = sr_.data();
+    const index_pair* pr = pairs_.data();
+    touched.resize(k1 - k0);
+    touch* out = touched.data();
+    std::size_t m = 0;
+    for (std::size_t k = k0; k < k1; ++k) {
+      const packed& a = sr[pr[k].i];
+      const packed& b = sr[pr[k].j];
+      T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+      dx -= T(dx > T(0.5)) - T(dx < T(-0.5));
+      dy -= T(dy > T(0.5)) - T(dy < T(-0.5));
+      dz -= T(dz > T(0.5)) - T(dz < T(-0.5));
+      const T rz = h22 * dz;
+      const T ry = h11 * dy + h12 * dz;
+      const T rx = h00 * dx + h01 * dy + h02 * dz;
+      const T d2 = rx * rx + ry * ry + rz * rz;
+      const T rsum = a.r + b.r;
+      const bool on = d2 < rsum * rsum;
+      out[m] = {rx, ry, rz, d2, static_cast<std::uint32_t>(k)};
+      m += on ? 1 : 0;
+      if constexpr (Law::has_history) {
+        // Histories of separated pairs are erased; branch-free where the type allows scaling
+        // (the condition is data dependent and would mispredict).
+        if constexpr (requires(typename Law::history_type & h) { h *= T(1); })
+          hist[k] *= T(on);
+        else if (!on)
+          hist[k] = contact_history<Law>::zero();
+      }
+    }
+    const mat3<T> l = ens_.velocity_gradient();
+    const bool affine = !l.isZero(T(0));
+    const T* rad = p_.radius.data();
+    const T* mass = p_.mass.data();
+    const vec3<T>* v = p_.v.data();
+    const vec3<T>* w = p_.w.data();
+    mat3<T> virial = mat3<T>::Zero();
+    std::size_t bearing = 0;
+    for (std::size_t q = 0; q < m; ++q) {
+      const touch& c0 = out[q];
+      const std::uint32_t k = c0.k, i = pr[k].i, j = pr[k].j;
+      const vec3<T> r(c0.rx, c0.ry, c0.rz);
+      const T dist = std::sqrt(c0.d2);
+      contact_geometry<T> g;
+      g.n = r * (T(1) / dist);
+      g.dist = dist;
+      g.ri = rad[i];
+      g.rj = rad[j];
+      g.delta = g.ri + g.rj - dist;
+      g.meff = mass[i] * mass[j] / (mass[i] + mass[j]);
+      g.vij = v[i] - v[j];
+      if (affine)
+        g.vij.noalias() += l * r;
+      if constexpr (Law::needs_spin) {
+        g.wi = w[i];
+        g.wj = w[j];
+      }
+      const contact_result<T> c = law_.evaluate(g, hist[k], history_dt);
+      f[i] += c.force_i;
+      f[j] -= c.force_i;
+      if constexpr (Law::needs_spin) {
+        tq[i] += c.torque_i;
+        tq[j] += c.torque_j;
+      }
+      virial.noalias() += r * c.force_i.transpose();
+      bearing += c.normal_force > T(0) ? 1 : 0;
+    }
+    tot.virial = virial;
+    tot.touching = m;
+    tot.bearing = bearing;
+  }
+
+  /// Refresh the packed (s, R) mirror the first kernel pass streams.
+  void pack_positions() {
+    const std::size_t n = p_.size();
+    sr_.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      sr_[i] = {p_.s[i][0], p_.s[i][1], p_.s[i][2], p_.radius[i]};
+  }
+
   void validate() {
     const std::size_t n = p_.size();
     detail::require(n >= 1, "system.particles", "need at least one particle");
@@ -446,12 +707,29 @@ private:
     return min_width_after_reduction(h) > T(2) * (cutoff_ + nb_.skin());
   }
 
+  /// Ensembles that read the internal stress at half kicks (the barostats) declare
+  /// `static constexpr bool uses_stress = true`; for the others it is computed on demand.
+  static constexpr bool ensemble_uses_stress() {
+    if constexpr (requires { Ensemble::uses_stress; })
+      return Ensemble::uses_stress;
+    else
+      return true;
+  }
+
   ensemble_context<T> context(T h) {
-    kinetic2_ = T(2) * translational_energy();
+    if constexpr (ensemble_uses_stress())
+      kinetic2_ = T(2) * translational_energy();
     return {cell_, sigma_, kinetic2_, p_.size(), h};
   }
 
-  void compute_stress() { sigma_ = sym<T>(virial_ + kinetic_tensor()) / cell_.volume(); }
+  void compute_stress() {
+    if constexpr (ensemble_uses_stress()) {
+      sigma_ = sym<T>(virial_ + kinetic_tensor()) / cell_.volume();
+      stress_current_ = true;
+    } else {
+      stress_current_ = false;
+    }
+  }
   [[nodiscard]] double* timer(double step_timings::*part) noexcept {
     return timing_ ? &(timings_.*part) : nullptr;
   }
@@ -465,10 +743,16 @@ private:
   pair_vector pairs_, scratch_pairs_;
   contact_history<Law> history_;
   bool force_rebuild_ = true;
+  bool rebuilt_ = false;
+  std::size_t builds_since_sort_ = 0;
+  std::vector<force_buffer> buffers_;
+  std::vector<packed> sr_;
+  std::vector<touch> touched_;
   bool saved_pending_ = false;
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
-  mat3<T> sigma_ = mat3<T>::Zero();
+  mutable mat3<T> sigma_ = mat3<T>::Zero();
+  mutable bool stress_current_ = false;
   T kinetic2_ = 0;
   std::size_t contacts_ = 0, force_bearing_ = 0, flips_ = 0;
   std::uint64_t steps_ = 0;

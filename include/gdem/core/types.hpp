@@ -13,6 +13,13 @@
 #include <stdexcept>
 #include <string>
 
+/// Force inlining of the per-contact kernels into the fused force loop.
+#if defined(__GNUC__) || defined(__clang__)
+#define GDEM_ALWAYS_INLINE [[gnu::always_inline]] inline
+#else
+#define GDEM_ALWAYS_INLINE inline
+#endif
+
 namespace gdem {
 
 template <class T = double>

@@ -18,6 +18,7 @@ class imposed_rate {
 public:
   using scalar_type = T;
   static constexpr const char* name = "imposed_rate";
+  static constexpr bool uses_stress = false; ///< the stress is computed on demand only
 
   imposed_rate() = default;
   explicit imposed_rate(const mat3<T>& l) { set_velocity_gradient(l); }

@@ -41,6 +41,7 @@ template <scalar T, diagonal_rule Diag, bool ImposedShearRate>
 class barostat {
 public:
   using scalar_type = T;
+  static constexpr bool uses_stress = true;
 
   barostat() = default;
   explicit barostat(const stress_control<T>& c) : c_(c) { validate(); }

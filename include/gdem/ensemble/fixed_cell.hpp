@@ -11,6 +11,7 @@ template <scalar T = double>
 struct fixed_cell {
   using scalar_type = T;
   static constexpr const char* name = "fixed_cell";
+  static constexpr bool uses_stress = false; ///< the stress is computed on demand only
   void half_kick(const ensemble_context<T>&) noexcept {}
   [[nodiscard]] mat3<T> velocity_gradient() const noexcept { return mat3<T>::Zero(); }
   [[nodiscard]] bool mtk() const noexcept { return false; }

@@ -25,14 +25,14 @@ struct index_pair {
 using pair_vector = std::vector<index_pair>;
 
 template <class S>
-concept neighbour_strategy =
-    requires(S s, const particles<typename S::scalar_type>& p,
-             const triclinic_cell<typename S::scalar_type>& c, typename S::scalar_type cutoff,
-             bool force, pair_vector& out) {
-      typename S::scalar_type;
-      { s.update(p, c, cutoff, force, out) } -> std::same_as<bool>;
-      { s.rebuild_count() } -> std::convertible_to<std::size_t>;
-      { s.skin() } -> std::convertible_to<typename S::scalar_type>;
-    };
+concept neighbour_strategy = requires(S s, const particles<typename S::scalar_type>& p,
+                                      const triclinic_cell<typename S::scalar_type>& c,
+                                      typename S::scalar_type cutoff, bool force,
+                                      pair_vector& out) {
+  typename S::scalar_type;
+  { s.update(p, c, cutoff, force, out) } -> std::same_as<bool>;
+  { s.rebuild_count() } -> std::convertible_to<std::size_t>;
+  { s.skin() } -> std::convertible_to<typename S::scalar_type>;
+};
 
 } // namespace gdem

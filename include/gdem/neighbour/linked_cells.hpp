@@ -53,7 +53,8 @@ public:
           const std::uint32_t jb0 = (b == a) ? ia + 1 : start_[static_cast<std::size_t>(b)];
           for (std::uint32_t jb = jb0; jb < b1; ++jb) {
             const std::uint32_t j = items_[jb];
-            if (c.min_image(p.s[i], p.s[j]).squaredNorm() < rc2)
+            const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(p.s[i], p.s[j]);
+            if (c.to_real_fast(d).squaredNorm() < rc2)
               out.push_back(i < j ? index_pair{i, j} : index_pair{j, i});
           }
         }

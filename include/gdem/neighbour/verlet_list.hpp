@@ -44,12 +44,23 @@ public:
     if (budget <= T(0))
       return true;
     const T limit2 = T(0.25) * budget * budget; // 2 max|d| > budget  <=>  max|d|^2 > budget^2/4
+    // Branch-free maximum over all particles (vectorisable), compared once.
+    const T b00 = h_build_(0, 0), b01 = h_build_(0, 1), b02 = h_build_(0, 2), b11 = h_build_(1, 1),
+            b12 = h_build_(1, 2), b22 = h_build_(2, 2);
+    const T* s = p.s.data()->data();
+    const T* s0 = s_build_.data()->data();
+    T max2 = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      const vec3<T> d = h_build_ * triclinic_cell<T>::min_image_reduced(p.s[i], s_build_[i]);
-      if (d.squaredNorm() > limit2)
-        return true;
+      T d[3];
+      for (int k = 0; k < 3; ++k) {
+        const T x = s[3 * i + k] - s0[3 * i + k];
+        d[k] = x - (T(x > T(0.5)) - T(x < T(-0.5)));
+      }
+      const T dx = b00 * d[0] + b01 * d[1] + b02 * d[2], dy = b11 * d[1] + b12 * d[2],
+              dz = b22 * d[2];
+      max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
     }
-    return false;
+    return max2 > limit2;
   }
 
   [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }

@@ -1,0 +1,275 @@
+// Neighbour strategies (DESIGN.md; THEORY.md section 3): every strategy finds exactly the pairs
+// an explicit image search finds, in tilted cells and after flips; the Verlet list never misses a
+// contact while particles move and the cell deforms, and rebuilds when its criterion says.
+#include "support.hpp"
+
+#include <gdem/core/linalg.hpp>
+#include <gdem/neighbour/all_pairs.hpp>
+#include <gdem/neighbour/linked_cells.hpp>
+#include <gdem/neighbour/verlet_list.hpp>
+
+#include <doctest/doctest.h>
+
+#include <random>
+
+using namespace gdem_test;
+using gdem::all_pairs;
+using gdem::linked_cells;
+using gdem::verlet_list;
+
+namespace {
+
+constexpr double test_skin = 0.3;
+
+template <class S>
+S make_strategy() {
+  if constexpr (std::same_as<S, verlet_list<double>>)
+    return S(test_skin);
+  else
+    return S{};
+}
+
+/// Random cell: lengths in [2.5, 6.5], tilts up to +-max_tilt of their length.
+mat3 random_cell(std::mt19937_64& g, double max_tilt) {
+  std::uniform_real_distribution<double> len(2.5, 6.5), tilt(-max_tilt, max_tilt);
+  mat3 h = mat3::Zero();
+  for (int k = 0; k < 3; ++k)
+    h(k, k) = len(g);
+  h(0, 1) = tilt(g) * h(0, 0);
+  h(0, 2) = tilt(g) * h(0, 0);
+  h(1, 2) = tilt(g) * h(1, 1);
+  return h;
+}
+
+/// N uniformly random points (unit diameters: the strategies see only positions and the cutoff).
+gdem::particles<double> random_points(std::mt19937_64& g, std::size_t n) {
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  gdem::particles<double> p;
+  for (std::size_t i = 0; i < n; ++i)
+    p.add_with_mass(vec3(u(g), u(g), u(g)), 1.0, 1.0);
+  return p;
+}
+
+/// Update `list` (kept by the caller: a strategy writes it only when it rebuilds) and return its
+/// pairs closer than the cutoff as id pairs, after checking it is a half list (each pair once,
+/// i != j) whose pairs lie within cutoff + skin when just built.
+template <class S>
+std::set<id_pair> listed_pairs(S& strategy, const gdem::particles<double>& p,
+                               const gdem::triclinic_cell<double>& c, double cutoff, bool force,
+                               gdem::pair_vector& list) {
+  // A list that was not rebuilt may hold pairs that have since moved beyond cutoff + skin.
+  const bool rebuilt = strategy.update(p, c, cutoff, force, list);
+  std::set<id_pair> all, close;
+  const double reach = cutoff + strategy.skin();
+  bool in_reach = true, half_list = true;
+  for (const auto& [i, j] : list) {
+    half_list = half_list && i != j && i < p.size() && j < p.size() &&
+                all.insert(std::minmax(p.id[i], p.id[j])).second;
+    const double d = c.min_image(p.s[i], p.s[j]).norm();
+    in_reach = in_reach && (!rebuilt || d < reach * (1 + 1e-12));
+    if (d < cutoff)
+      close.insert(std::minmax(p.id[i], p.id[j]));
+  }
+  CHECK(half_list);
+  CHECK(in_reach);
+  return close;
+}
+
+} // namespace
+
+TEST_CASE_TEMPLATE("every neighbour strategy finds exactly the all-pairs set within the cutoff", S,
+                   all_pairs<double>, linked_cells<double>, verlet_list<double>) {
+  std::mt19937_64 g(2024);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  S strategy = make_strategy<S>();
+  const double skin = strategy.skin();
+  std::size_t systems = 0, pairs_seen = 0, flipped_systems = 0;
+  while (systems < 120) {
+    const gdem::triclinic_cell<double> cell(random_cell(g, 0.5)); // up to the reduction limit
+    const double half_width = 0.5 * cell.min_width();
+    if (half_width - skin < 0.6)
+      continue;
+    // Dense: about 1.2 points per unit volume (phi ~ 0.6 for unit spheres); cutoffs from 0.5 up
+    // to the width limit, so linked cells run from one bin per direction to many.
+    const auto n = static_cast<std::size_t>(std::clamp(1.2 * cell.volume(), 20.0, 280.0));
+    const double cutoff = (0.5 + (0.999 * (half_width - skin) - 0.5) * u(g));
+    REQUIRE_NOTHROW(cell.check_cutoff(cutoff + skin));
+    const auto p = random_points(g, n);
+    const auto reference = brute_force_pairs(p, cell, cutoff);
+    gdem::pair_vector list;
+    const auto found = listed_pairs(strategy, p, cell, cutoff, true, list);
+    CHECK(found == reference);
+    if (skin == 0.0)
+      CHECK(list.size() == reference.size()); // nothing beyond the cutoff
+    pairs_seen += reference.size();
+    ++systems;
+
+    // The same particles seen through a strongly tilted basis of the same lattice (H M), then
+    // reduced by flips: positions never move, so the pairs are the same ones.
+    gdem::int_mat3 m = gdem::int_mat3::Identity();
+    m(0, 1) = static_cast<long long>(std::floor(5 * u(g))) - 2;
+    m(0, 2) = static_cast<long long>(std::floor(5 * u(g))) - 2;
+    m(1, 2) = static_cast<long long>(std::floor(5 * u(g))) - 2;
+    gdem::triclinic_cell<double> tilted(mat3(cell.h() * m.cast<double>()));
+    auto q = p;
+    const gdem::int_mat3 m_inv = gdem::unimodular_inverse(m);
+    for (auto& s : q.s)
+      s = gdem::triclinic_cell<double>::apply_flip_to_reduced(m_inv, s);
+    const gdem::int_mat3 flip = tilted.reduce();
+    flipped_systems += flip != gdem::int_mat3::Identity() ? 1 : 0;
+    for (auto& s : q.s)
+      s = gdem::triclinic_cell<double>::apply_flip_to_reduced(gdem::unimodular_inverse(flip), s);
+    CHECK((tilted.h() - cell.h()).norm() < 1e-12 * cell.h().norm()); // the unique reduced cell
+    CHECK(listed_pairs(strategy, q, tilted, cutoff, true, list) == reference);
+  }
+  INFO("pairs within the cutoff over all systems: ", pairs_seen, ", flipped systems ",
+       flipped_systems);
+  CHECK(pairs_seen > 30000); // dense enough to matter (measured 41k-65k)
+  CHECK(flipped_systems > 90);
+  CHECK(strategy.rebuild_count() == 2 * systems); // forced every time
+}
+
+TEST_CASE("linked cells and Verlet lists also agree in cells just inside the width limit") {
+  // Thin cells (one or two bins along a direction, where the bin stencil wraps onto itself).
+  std::mt19937_64 g(99);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  linked_cells<double> lc;
+  verlet_list<double> vl(0.25);
+  gdem::pair_vector list;
+  for (int trial = 0; trial < 60; ++trial) {
+    mat3 h = random_cell(g, 0.5);
+    h(trial % 3, trial % 3) = 2.3 + 0.5 * u(g); // thin along one direction
+    const gdem::triclinic_cell<double> cell(h);
+    const double cutoff = 0.999 * 0.5 * cell.min_width() - 0.25;
+    if (cutoff < 0.3)
+      continue;
+    const auto p = random_points(g, 150);
+    const auto reference = brute_force_pairs(p, cell, cutoff);
+    CHECK(listed_pairs(lc, p, cell, cutoff, true, list) == reference);
+    CHECK(listed_pairs(vl, p, cell, cutoff, true, list) == reference);
+  }
+}
+
+TEST_CASE("Verlet list never misses a contact while particles move and the cell deforms") {
+  // Random peculiar motion (a spread of speeds) plus a continuous deformation of the cell with
+  // shear, dilation and compression (H <- exp(L dt) H), flipped whenever a tilt passes 0.6 of its
+  // length (list rebuilt on flips). Every step the list, filtered by the true cutoff, must equal
+  // the all-pairs set.
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const double cutoff = 1.1, skin = 0.3, dt = 0.05;
+  mat3 h0 = mat3::Zero();
+  h0.diagonal() << 6.5, 6.0, 6.2;
+  h0(0, 1) = 2.8;
+  gdem::triclinic_cell<double> cell(h0);
+  auto p = random_points(g, 200);
+  std::vector<vec3> v(p.size());
+  for (auto& vi : v)
+    vi = 0.1 * vec3(gauss(g), gauss(g), gauss(g));
+  mat3 l = mat3::Zero();
+  l(0, 1) = 0.6;
+  l(0, 2) = -0.2;
+  l(1, 2) = 0.3;
+  l(0, 0) = 0.05;
+  l(2, 2) = -0.04;
+  const mat3 step_h = gdem::expm<double>(l * dt);
+  verlet_list<double> vl(skin);
+  all_pairs<double> ap;
+  std::size_t flips = 0, steps = 300, missing = 0, pairs_checked = 0;
+  bool force = true;
+  gdem::pair_vector list;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const auto found = listed_pairs(vl, p, cell, cutoff, force, list);
+    force = false;
+    gdem::pair_vector ref_list;
+    ap.update(p, cell, cutoff, true, ref_list);
+    std::set<id_pair> reference;
+    for (const auto& [i, j] : ref_list)
+      reference.insert(std::minmax(p.id[i], p.id[j]));
+    for (const auto& pr : reference)
+      missing += found.count(pr) ? 0 : 1;
+    if (found != reference)
+      CHECK(found == reference);
+    pairs_checked += reference.size();
+    // Move: peculiar drift in the current cell, then deform the cell (affine motion).
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
+    mat3 h = step_h * cell.h();
+    h(1, 0) = h(2, 0) = h(2, 1) = 0.0;
+    cell.set_h(h);
+    if (cell.needs_flip(0.6)) {
+      const auto m = cell.reduce();
+      for (auto& s : p.s)
+        s = gdem::triclinic_cell<double>::apply_flip_to_reduced(gdem::unimodular_inverse(m), s);
+      force = true;
+      ++flips;
+    }
+    REQUIRE(0.5 * cell.min_width() > cutoff + skin);
+  }
+  INFO("pairs checked ", pairs_checked, ", flips ", flips, ", rebuilds ", vl.rebuild_count());
+  CHECK(missing == 0);
+  CHECK(flips >= 3);
+  CHECK(pairs_checked > 50000);
+  // The list is reused (rebuilds are a fraction of the steps), and every flip forced one.
+  CHECK(vl.rebuild_count() >= flips + 1);
+  CHECK(vl.rebuild_count() < steps / 3);
+  CHECK(ap.rebuild_count() == steps);
+}
+
+TEST_CASE("Verlet rebuild criterion: displacement and strain budgets") {
+  std::mt19937_64 g(8);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const double cutoff = 1.1, skin = 0.3;
+  SUBCASE("equal speeds, fixed cell: rebuild when 2 k v dt > skin") {
+    gdem::triclinic_cell<double> cell(9.0, 9.0, 9.0);
+    auto p = random_points(g, 200);
+    const double step = 0.0135; // |v| dt: 2 k step > skin first at k = 12
+    std::vector<vec3> d(p.size());
+    for (auto& di : d)
+      di = step * vec3(gauss(g), gauss(g), gauss(g)).normalized();
+    verlet_list<double> vl(skin);
+    const int interval = static_cast<int>(std::floor(skin / (2 * step))) + 1;
+    REQUIRE(interval == 12);
+    const int steps = 240;
+    for (int k = 0; k <= steps; ++k) {
+      gdem::pair_vector list;
+      const bool rebuilt = vl.update(p, cell, cutoff, false, list);
+      CHECK(rebuilt == (k % interval == 0));
+      for (std::size_t i = 0; i < p.size(); ++i)
+        p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + cell.h_inv() * d[i]);
+    }
+    CHECK(vl.rebuild_count() == static_cast<std::size_t>(steps / interval + 1));
+  }
+  SUBCASE("particles at rest, simple shear: rebuild when strain (cutoff + skin) > skin") {
+    gdem::triclinic_cell<double> cell(9.0, 8.0, 7.0);
+    const auto p = random_points(g, 200);
+    const double dgamma = 0.0041; // strain per step; rebuild when k dgamma > skin/(cutoff+skin)
+    const int interval = static_cast<int>(std::floor(skin / ((cutoff + skin) * dgamma))) + 1;
+    verlet_list<double> vl(skin);
+    int rebuilds = 0;
+    const int steps = 150; // the tilt stays below the flip threshold
+    for (int k = 0; k < steps; ++k) {
+      gdem::pair_vector list;
+      const bool rebuilt = vl.update(p, cell, cutoff, false, list);
+      CHECK(rebuilt == (k % interval == 0));
+      rebuilds += rebuilt ? 1 : 0;
+      mat3 h = cell.h();
+      h(0, 1) += dgamma * h(1, 1);
+      cell.set_h(h);
+      REQUIRE(!cell.needs_flip(0.6));
+    }
+    CHECK(interval == 53);
+    CHECK(rebuilds == (steps + interval - 1) / interval);
+  }
+  SUBCASE("nothing moves: one build; a forced update rebuilds") {
+    gdem::triclinic_cell<double> cell(9.0, 9.0, 9.0);
+    const auto p = random_points(g, 100);
+    verlet_list<double> vl(skin);
+    gdem::pair_vector list;
+    for (int k = 0; k < 50; ++k)
+      vl.update(p, cell, cutoff, false, list);
+    CHECK(vl.rebuild_count() == 1);
+    CHECK(vl.update(p, cell, cutoff, true, list));
+    CHECK(vl.rebuild_count() == 2);
+  }
+}
