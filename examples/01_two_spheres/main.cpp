@@ -19,7 +19,8 @@ int main(int argc, char** argv) try {
 
   particles<double> p;
   const triclinic_cell<double> cell(10.0, 10.0, 10.0);
-  const double v0 = 0.01; // approach speed (any value: the linear law's tc and e_n do not depend on it)
+  const double v0 =
+      0.01; // approach speed (any value: the linear law's tc and e_n do not depend on it)
   const double density = 6.0 / std::numbers::pi;
   p.add(cell.to_reduced({5.0 - 0.55, 5.0, 5.0}), 1.0, density, {+0.5 * v0, 0, 0});
   p.add(cell.to_reduced({5.0 + 0.55, 5.0, 5.0}), 1.0, density, {-0.5 * v0, 0, 0});

@@ -115,7 +115,8 @@ TEST_CASE("flips reduce the tilts, keep every position and leave F continuous") 
 TEST_CASE("bad cells and cutoffs are rejected with the parameter's name") {
   mat3<double> h = mat3<double>::Identity();
   h(1, 0) = 0.1;
-  CHECK_THROWS_WITH_AS(triclinic_cell<double>{h}, doctest::Contains("cell.H"), gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(triclinic_cell<double>{h}, doctest::Contains("cell.H"),
+                       gdem::parameter_error);
   triclinic_cell<double> c(4, 4, 4);
   CHECK_NOTHROW(c.check_cutoff(1.9));
   CHECK_THROWS_WITH_AS(c.check_cutoff(2.1), doctest::Contains("neighbour.cutoff"),
