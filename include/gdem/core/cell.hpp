@@ -86,7 +86,7 @@ public:
   [[nodiscard]] vec3<T> to_reduced(const vec3<T>& r) const noexcept { return h_inv_ * r; }
 
   /// Map a reduced coordinate into [0,1). Fast path for points at most one period outside.
-  [[nodiscard]] static vec3<T> wrap(vec3<T> s) noexcept {
+  [[nodiscard]] GDEM_ALWAYS_INLINE static vec3<T> wrap(vec3<T> s) noexcept {
     for (int k = 0; k < 3; ++k) {
       if (s[k] < T(0))
         s[k] += T(1);
@@ -103,8 +103,8 @@ public:
 
   /// Minimum-image reduced separation for wrapped coordinates (both in [0,1)): the difference
   /// lies in (-1, 1), so round() is d > 1/2 minus d < -1/2 (branch-free, no libm call).
-  [[nodiscard]] static vec3<T> min_image_reduced_wrapped(const vec3<T>& si,
-                                                         const vec3<T>& sj) noexcept {
+  [[nodiscard]] GDEM_ALWAYS_INLINE static vec3<T>
+  min_image_reduced_wrapped(const vec3<T>& si, const vec3<T>& sj) noexcept {
     vec3<T> d = si - sj;
     for (int k = 0; k < 3; ++k)
       d[k] -= T(d[k] > T(0.5)) - T(d[k] < T(-0.5));

@@ -39,6 +39,13 @@ T spectral_norm(const mat3<T>& a) {
   return std::sqrt(std::max(T(0), es.eigenvalues().maxCoeff()));
 }
 
+/// A v for upper-triangular A (6 multiplications).
+template <scalar T>
+GDEM_ALWAYS_INLINE vec3<T> upper_mul(const mat3<T>& a, const vec3<T>& v) noexcept {
+  return {a(0, 0) * v[0] + a(0, 1) * v[1] + a(0, 2) * v[2], a(1, 1) * v[1] + a(1, 2) * v[2],
+          a(2, 2) * v[2]};
+}
+
 template <scalar T>
 mat3<T> sym(const mat3<T>& a) {
   return T(0.5) * (a + a.transpose());

@@ -166,11 +166,11 @@ public:
     for_particles([&](std::size_t i0, std::size_t i1) {
       for (std::size_t i = i0; i < i1; ++i) {
         if (moving)
-          p_.v[i] = scale * p_.v[i];
+          p_.v[i] = upper_mul<T>(scale, p_.v[i]);
         p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
         if constexpr (Law::needs_spin)
           p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-        p_.s[i] = triclinic_cell<T>::wrap(p_.s[i] + dt * (hmid_inv * p_.v[i]));
+        p_.s[i] = triclinic_cell<T>::wrap(p_.s[i] + dt * upper_mul<T>(hmid_inv, p_.v[i]));
       }
     });
     if (moving) {
@@ -185,7 +185,7 @@ public:
         if constexpr (Law::needs_spin)
           p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
         if (moving)
-          p_.v[i] = scale * p_.v[i];
+          p_.v[i] = upper_mul<T>(scale, p_.v[i]);
       }
     });
     {
@@ -503,10 +503,7 @@ private:
   struct alignas(32) packed {
     T x, y, z, r;
   };
-  struct touch {
-    T rx, ry, rz, d2;
-    std::uint32_t k;
-  };
+  using touch = std::uint32_t; ///< index of a touching pair in the list
   struct pair_totals {
     mat3<T> virial = mat3<T>::Zero();
     std::size_t touching = 0, bearing = 0;
@@ -604,12 +601,18 @@ private:
     auto& hist = history_.values();
     const packed* sr = sr_.data();
     const index_pair* pr = pairs_.data();
-    touched.resize(k1 - k0);
-    touch* out = touched.data();
-    std::size_t m = 0;
+    (void)touched;
+    const mat3<T> l = ens_.velocity_gradient();
+    const bool affine = !l.isZero(T(0));
+    const T* mass = p_.mass.data();
+    const vec3<T>* v = p_.v.data();
+    const vec3<T>* w = p_.w.data();
+    mat3<T> virial = mat3<T>::Zero();
+    std::size_t bearing = 0, m = 0;
     for (std::size_t k = k0; k < k1; ++k) {
-      const packed& a = sr[pr[k].i];
-      const packed& b = sr[pr[k].j];
+      const std::uint32_t i = pr[k].i, j = pr[k].j;
+      const packed& a = sr[i];
+      const packed& b = sr[j];
       T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
       dx -= T(dx > T(0.5)) - T(dx < T(-0.5));
       dy -= T(dy > T(0.5)) - T(dy < T(-0.5));
@@ -619,36 +622,23 @@ private:
       const T rx = h00 * dx + h01 * dy + h02 * dz;
       const T d2 = rx * rx + ry * ry + rz * rz;
       const T rsum = a.r + b.r;
-      const bool on = d2 < rsum * rsum;
-      out[m] = {rx, ry, rz, d2, static_cast<std::uint32_t>(k)};
-      m += on ? 1 : 0;
-      if constexpr (Law::has_history) {
-        // Histories of separated pairs are erased; branch-free where the type allows scaling
-        // (the condition is data dependent and would mispredict).
-        if constexpr (requires(typename Law::history_type & h) { h *= T(1); })
-          hist[k] *= T(on);
-        else if (!on)
-          hist[k] = contact_history<Law>::zero();
+      if (d2 >= rsum * rsum) {
+        if constexpr (Law::has_history) {
+          if constexpr (requires(typename Law::history_type & h) { h *= T(1); })
+            hist[k].setZero();
+          else
+            hist[k] = contact_history<Law>::zero();
+        }
+        continue;
       }
-    }
-    const mat3<T> l = ens_.velocity_gradient();
-    const bool affine = !l.isZero(T(0));
-    const T* rad = p_.radius.data();
-    const T* mass = p_.mass.data();
-    const vec3<T>* v = p_.v.data();
-    const vec3<T>* w = p_.w.data();
-    mat3<T> virial = mat3<T>::Zero();
-    std::size_t bearing = 0;
-    for (std::size_t q = 0; q < m; ++q) {
-      const touch& c0 = out[q];
-      const std::uint32_t k = c0.k, i = pr[k].i, j = pr[k].j;
-      const vec3<T> r(c0.rx, c0.ry, c0.rz);
-      const T dist = std::sqrt(c0.d2);
+      ++m;
+      const vec3<T> r(rx, ry, rz);
+      const T dist = std::sqrt(d2);
       contact_geometry<T> g;
       g.n = r * (T(1) / dist);
       g.dist = dist;
-      g.ri = rad[i];
-      g.rj = rad[j];
+      g.ri = a.r;
+      g.rj = b.r;
       g.delta = g.ri + g.rj - dist;
       g.meff = mass[i] * mass[j] / (mass[i] + mass[j]);
       g.vij = v[i] - v[j];
