@@ -256,7 +256,7 @@ public:
     const int nt = threads_for(pairs_.size());
     if (nt <= 1) {
       pair_totals tot;
-      accumulate(0, pairs_.size(), p_.f.data(), p_.torque.data(), true, history_dt, tot, touched_);
+      accumulate(0, pairs_.size(), p_.f.data(), p_.torque.data(), true, history_dt, tot);
       virial_ = tot.virial;
       contacts_ = tot.touching;
       force_bearing_ = tot.bearing;
@@ -282,7 +282,7 @@ public:
       const std::size_t k0 = m * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
       const std::size_t k1 = m * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
       accumulate(k0, k1, b.f.data(), b.torque.data(), true, history_dt,
-                 tot[static_cast<std::size_t>(t)], b.touched);
+                 tot[static_cast<std::size_t>(t)]);
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
@@ -503,14 +503,12 @@ private:
   struct alignas(32) packed {
     T x, y, z, r;
   };
-  using touch = std::uint32_t; ///< index of a touching pair in the list
   struct pair_totals {
     mat3<T> virial = mat3<T>::Zero();
     std::size_t touching = 0, bearing = 0;
   };
   struct force_buffer {
     typename particles<T>::vec_array f, torque;
-    std::vector<touch> touched;
   };
 
   int threads_for(std::size_t pairs) const noexcept {
@@ -582,13 +580,14 @@ private:
   }
 
   /// The fused kernel over pairs [k0, k1): forces and torques into f/tq (zeroed first when
-  /// `zero`), contact virial and counts into tot. Two passes: the first streams the list with the
-  /// packed (s, R) mirror and keeps the touching pairs (branch-free append), zeroing histories of
-  /// pairs that separated; the second evaluates the contact law on the touching pairs only.
+  /// `zero`), contact virial and counts into tot, in one pass over the list reading the packed
+  /// (s, R) mirror; histories of non-touching pairs are reset (an unconditional store: a branch on
+  /// whether the pair just separated mispredicts). A two-pass variant (compact touching list,
+  /// then the law) measured slower here.
   /// Reduced coordinates are in [0,1), so the minimum image of a reduced difference d in (-1, 1)
   /// is d - [d > 1/2] + [d < -1/2].
   void accumulate(std::size_t k0, std::size_t k1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
-                  pair_totals& tot, std::vector<touch>& touched) {
+                  pair_totals& tot) {
     const std::size_t n = p_.size();
     if (zero)
       for (std::size_t i = 0; i < n; ++i) {
@@ -601,7 +600,6 @@ private:
     auto& hist = history_.values();
     const packed* sr = sr_.data();
     const index_pair* pr = pairs_.data();
-    (void)touched;
     const mat3<T> l = ens_.velocity_gradient();
     const bool affine = !l.isZero(T(0));
     const T* mass = p_.mass.data();
@@ -737,7 +735,6 @@ private:
   std::size_t builds_since_sort_ = 0;
   std::vector<force_buffer> buffers_;
   std::vector<packed> sr_;
-  std::vector<touch> touched_;
   bool saved_pending_ = false;
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
