@@ -55,6 +55,7 @@ struct config {
   double compression_rate = 1e-3;
   double dt_over_tc = 0.02;
   unsigned threads = 1;
+  std::size_t sort_every = 8;
   double max_inertial_number = 3.0;
   double min_volume_fraction = 0.1;
   std::string progress = "auto";
@@ -135,7 +136,10 @@ inline po::options_description describe(config& c) {
      "isotropic compression rate -L_ii [1/time] to reach ensemble.volume_fraction, in (0, 0.1]")
     ("run.dt_over_tc", po::value(&c.dt_over_tc)->default_value(c.dt_over_tc),
      "time step in units of the collision time tc [-], in (0, 0.2]")
-    ("run.threads", po::value(&c.threads)->default_value(c.threads), "threads [-], >= 1")
+    ("run.threads", po::value(&c.threads)->default_value(c.threads),
+     "force-loop threads (OpenMP) [-], in [1, 256]; results depend on this count only")
+    ("run.sort_every", po::value(&c.sort_every)->default_value(c.sort_every),
+     "spatially sort particles every this many neighbour-list builds [-], 0 = never")
     ("run.max_inertial_number", po::value(&c.max_inertial_number)->default_value(c.max_inertial_number),
      "stop as runaway flow when the inertial number I exceeds this [-], > 0")
     ("run.min_volume_fraction", po::value(&c.min_volume_fraction)->default_value(c.min_volume_fraction),
@@ -211,8 +215,8 @@ inline void validate(const config& c) {
     throw gdem::parameter_error("run.preparation_max_steps", "must be >= 1000");
   in_range("run.compression_rate", c.compression_rate, 0, 0.1, true, false, "[1/time]");
   in_range("run.dt_over_tc", c.dt_over_tc, 0, 0.2, true, false);
-  if (c.threads < 1)
-    throw gdem::parameter_error("run.threads", "must be >= 1");
+  if (c.threads < 1 || c.threads > 256)
+    throw gdem::parameter_error("run.threads", "must be in [1, 256]");
   in_range("run.max_inertial_number", c.max_inertial_number, 0, inf, true, true);
   in_range("run.min_volume_fraction", c.min_volume_fraction, 0, 0.5, false, true);
   detail::one_of("run.progress", c.progress, {"auto", "plain", "none"});

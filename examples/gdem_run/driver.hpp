@@ -97,6 +97,15 @@ struct run_context {
   run_context(const config& c, const setup& s, gdem::io::json& m)
       : cfg(c), su(s), meta(m), prog(c.progress) {}
 
+  /// Integrator settings from the config: time step, threads, spatial sorting.
+  [[nodiscard]] gdem::step_options<T> step_opts() const {
+    gdem::step_options<T> o;
+    o.dt = su.cal.dt;
+    o.threads = cfg.threads;
+    o.sort_every = cfg.sort_every;
+    return o;
+  }
+
   void write_meta() const {
     std::ofstream((fs::path(cfg.output) / "run.json").string()) << meta.dump();
   }
@@ -208,7 +217,7 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
   const bool compress_first = c.preparation == "compress_then_shear";
   gdem::stress_control<T> sc{c.pressure, compress_first ? T(0) : tau, ctx.su.cell_mass,
                              (imposed_rate && !compress_first) ? c.shear_rate : T(0)};
-  gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, Ensemble(sc), nb, ctx.su.cal.dt);
+  gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, Ensemble(sc), nb, ctx.step_opts());
   ctx.remember(sim);
   if (compress_first) {
     ctx.prog.begin("compress", c.preparation_max_steps);
@@ -254,7 +263,8 @@ void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
       std::ceil(std::log(target / phi0) / (3 * c.compression_rate * dt)));
   const T rate = std::log(target / phi0) / (3 * T(n_comp) * dt);
   gdem::simulation prep(ctx.su.particles, ctx.su.cell, law,
-                        gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()), nb, dt);
+                        gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()), nb,
+                        ctx.step_opts());
   const std::uint64_t n_relax = 5000;
   ctx.prog.begin("compress", n_comp + n_relax);
   for (std::uint64_t k = 1; k <= n_comp + n_relax; ++k) {
@@ -273,14 +283,14 @@ void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
   ctx.meta["preparation_result"]["phi"] = prep.solid_volume_fraction();
   ctx.time_offset = prep.time();
   gdem::simulation sim(prep.state(), prep.cell(), law, gdem::constant_volume<T>(c.shear_rate), nb,
-                       dt);
+                       ctx.step_opts());
   produce(sim, ctx, false);
 }
 
 template <class Law, class Neighbour>
 void run_fixed(run_context& ctx, const Law& law, const Neighbour& nb) {
   gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, gdem::fixed_cell<T>{}, nb,
-                       ctx.su.cal.dt);
+                       ctx.step_opts());
   produce(sim, ctx, false);
 }
 

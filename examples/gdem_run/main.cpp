@@ -47,6 +47,7 @@ gdem::io::json parameters_json(const config& c) {
   j["run.compression_rate"] = c.compression_rate;
   j["run.dt_over_tc"] = c.dt_over_tc;
   j["run.threads"] = c.threads;
+  j["run.sort_every"] = c.sort_every;
   j["run.max_inertial_number"] = c.max_inertial_number;
   j["run.min_volume_fraction"] = c.min_volume_fraction;
   return j;
@@ -65,8 +66,6 @@ void validate_system(const config& c, const setup& su) {
   } catch (const gdem::parameter_error& e) {
     throw gdem::parameter_error("run.dt_over_tc", e.what());
   }
-  if (c.threads != 1)
-    throw gdem::parameter_error("run.threads", "only 1 thread is supported by this version");
 }
 
 void check_law_time_step(const config& c, const setup& su, T limit) {
