@@ -1,7 +1,7 @@
 find_package(benchmark REQUIRED)
 
-add_executable(bench_contact bench_contact.cpp)
-target_link_libraries(bench_contact PRIVATE gdem::gdem benchmark::benchmark gdem_build_flags)
+add_executable(bench_policies bench_policies.cpp)
+target_link_libraries(bench_policies PRIVATE gdem::gdem benchmark::benchmark gdem_build_flags)
 
 # Macro benchmark (plain main): constant-volume shear throughput in LAMMPS's units.
 add_executable(shear_throughput shear_throughput.cpp)

@@ -44,6 +44,7 @@ struct options {
   unsigned threads = 1;
   std::size_t sort_every = 8;
   std::string ensemble = "constant_volume";
+  unsigned replicate = 1;
 };
 
 [[noreturn]] void usage(const char* msg) {
@@ -51,7 +52,7 @@ struct options {
             << "\nusage: shear_throughput [--particles N] [--steps S] [--phi F] [--erate R] "
                "[--mu M] [--skin S] [--prep-steps K] [--comp-steps K] [--relax-steps K] "
                "[--seed K] [--state FILE] [--threads T] [--sort-every K] "
-               "[--ensemble constant_volume|constant_stress|pressure_shear_rate]\n";
+               "[--ensemble constant_volume|constant_stress|pressure_shear_rate] [--replicate K]\n";
   std::exit(2);
 }
 
@@ -93,6 +94,8 @@ options parse(int argc, char** argv) {
         o.sort_every = std::stoul(v);
       else if (a == "--ensemble")
         o.ensemble = v;
+      else if (a == "--replicate")
+        o.replicate = static_cast<unsigned>(std::stoul(v));
       else
         usage(("unknown option " + a).c_str());
     } catch (const std::logic_error&) {
@@ -102,6 +105,21 @@ options parse(int argc, char** argv) {
   if (o.particles < 2 || o.comp_steps < 1)
     usage("need --particles >= 2 and --comp-steps >= 1");
   return o;
+}
+
+/// K x K x K periodic copies of a state: the same local structure at K^3 times the size (for the
+/// per-particle cost scaling). Peculiar velocities are copied, consistent with Lees–Edwards images.
+gdem::io::checkpoint<T> replicate(const gdem::io::checkpoint<T>& ck, unsigned k) {
+  gdem::io::checkpoint<T> out;
+  out.cell.reset(T(k) * ck.cell.h());
+  for (unsigned a = 0; a < k; ++a)
+    for (unsigned b = 0; b < k; ++b)
+      for (unsigned c = 0; c < k; ++c)
+        for (std::size_t i = 0; i < ck.p.size(); ++i) {
+          const gdem::vec3<T> s = (ck.p.s[i] + gdem::vec3<T>(a, b, c)) / T(k);
+          out.p.add_with_mass(s, 2 * ck.p.radius[i], ck.p.mass[i], ck.p.v[i], ck.p.w[i]);
+        }
+  return out;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -209,6 +227,10 @@ int main(int argc, char** argv) {
         gdem::io::write_checkpoint(o.state, ck.p, ck.cell, T(0), 0);
         std::cout << "# wrote state " << o.state << "\n";
       }
+    }
+    if (o.replicate > 1) {
+      ck = replicate(ck, o.replicate);
+      std::cout << "# replicated " << o.replicate << "^3 times: " << ck.p.size() << " particles\n";
     }
     if (o.ensemble == "constant_volume")
       measure(std::move(ck), o, cal, gdem::constant_volume<T>(o.erate));

@@ -1,0 +1,145 @@
+// Micro-benchmarks of every policy on a dense sheared state (phi ~ 0.58, mu_s = 0.3), N = 2000 and
+// 10000 (issue 5 item 1):
+//   contact laws      ns per contact evaluation, with and without history;
+//   neighbour         list build per particle (linked cells; all-pairs at N = 2000 only) and one
+//                     force pass (traversal) per particle for each strategy;
+//   ensembles         one full step per particle for each ensemble.
+// The dense state is prepared once per N by a short frictionless compression plus shear, or loaded
+// from $GDEM_BENCH_STATE_DIR/state_N<N>.txt (gdem::io checkpoint, e.g. from shear_throughput
+// --state) when that file exists.
+#include <gdem/gdem.hpp>
+#include <gdem/io/checkpoint.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <vector>
+
+namespace {
+
+using T = double;
+const auto cal = gdem::calibrate_hooke<T>(0.3);
+
+gdem::io::checkpoint<T> dense_state(std::size_t n) {
+  static std::map<std::size_t, gdem::io::checkpoint<T>> cache;
+  if (auto it = cache.find(n); it != cache.end())
+    return it->second;
+  if (const char* dir = std::getenv("GDEM_BENCH_STATE_DIR")) {
+    const auto f = std::filesystem::path(dir) / ("state_N" + std::to_string(n) + ".txt");
+    if (std::filesystem::exists(f))
+      return cache[n] = gdem::io::read_checkpoint<T>(f.string());
+  }
+  auto [p, c] = gdem::random_packing<T>({.particles = n, .volume_fraction = 0.1, .seed = 42});
+  const T phi0 = p.total_solid_volume() / c.volume();
+  const std::uint64_t steps = 6000;
+  const T rate = std::log(0.58 / phi0) / (3 * T(steps) * cal.dt);
+  auto c0 = cal;
+  c0.mu_s = 0;
+  gdem::simulation comp(p, c, gdem::hooke<T>(gdem::to_hooke_params(c0)),
+                        gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()),
+                        gdem::verlet_list<T>(0.2), cal.dt);
+  comp.run(steps);
+  gdem::simulation shear(comp.state(), comp.cell(), gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                         gdem::constant_volume<T>(8.68e-4), gdem::verlet_list<T>(0.2), cal.dt);
+  shear.run(4000);
+  return cache[n] = {shear.state(), shear.cell(), 0, 0};
+}
+
+template <class Law>
+void bm_contact(benchmark::State& state, Law law) {
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<T> u(-1, 1);
+  std::vector<gdem::contact_geometry<T>> geo(1024);
+  for (auto& g : geo) {
+    g.n = gdem::vec3<T>(u(gen), u(gen), u(gen)).normalized();
+    g.delta = T(1e-4) * (T(1) + u(gen));
+    g.dist = T(1) - g.delta;
+    g.ri = g.rj = T(0.5);
+    g.meff = T(0.5);
+    g.vij = gdem::vec3<T>(u(gen), u(gen), u(gen)) * T(1e-3);
+    g.wi = gdem::vec3<T>(u(gen), u(gen), u(gen)) * T(1e-3);
+    g.wj = gdem::vec3<T>(u(gen), u(gen), u(gen)) * T(1e-3);
+  }
+  std::vector<typename Law::history_type> h(geo.size(), gdem::contact_history<Law>::zero());
+  for (auto _ : state)
+    for (std::size_t k = 0; k < geo.size(); ++k) {
+      auto r = law.evaluate(geo[k], h[k], cal.dt);
+      benchmark::DoNotOptimize(r);
+    }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * geo.size()));
+  state.SetLabel("items = contacts");
+}
+
+template <class Neighbour>
+void bm_build(benchmark::State& state, Neighbour nb) {
+  const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
+  gdem::pair_vector out;
+  for (auto _ : state) {
+    nb.update(ck.p, ck.cell, T(2) * ck.p.max_radius(), true, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * ck.p.size()));
+  state.counters["pairs"] = double(out.size());
+  state.SetLabel("items = particles");
+}
+
+template <class Neighbour>
+void bm_traverse(benchmark::State& state, Neighbour nb) {
+  const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
+  gdem::simulation sim(ck.p, ck.cell, gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                       gdem::constant_volume<T>(8.68e-4), nb, cal.dt);
+  for (auto _ : state)
+    sim.compute_forces(); // the list is kept: only the traversal (and the skin check) is timed
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * ck.p.size()));
+  state.counters["pairs"] = double(sim.pairs().size());
+  state.SetLabel("items = particles");
+}
+
+template <class Ensemble>
+void bm_step(benchmark::State& state, Ensemble ens) {
+  const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
+  if constexpr (requires { ens.for_particles(std::size_t{}); })
+    ens.for_particles(ck.p.size());
+  gdem::simulation sim(ck.p, ck.cell, gdem::hooke<T>(gdem::to_hooke_params(cal)), ens,
+                       gdem::verlet_list<T>(0.2), cal.dt);
+  for (auto _ : state)
+    sim.step();
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * ck.p.size()));
+  state.SetLabel("items = particle-steps");
+}
+
+} // namespace
+
+BENCHMARK_CAPTURE(bm_contact, hooke_history, gdem::hooke<T>(gdem::to_hooke_params(cal)));
+BENCHMARK_CAPTURE(bm_contact, frictionless_no_history,
+                  gdem::frictionless<T>(gdem::frictionless<T>::params{1.0, cal.gamma_n}));
+BENCHMARK_CAPTURE(bm_contact, hertz_mindlin_history,
+                  gdem::hertz_mindlin<T>(gdem::hertz_mindlin<T>::params{1.0, 1.0, cal.gamma_n,
+                                                                        cal.gamma_t, 0.3}));
+
+BENCHMARK_CAPTURE(bm_build, linked_cells, gdem::linked_cells<T>{})->Arg(2000)->Arg(10000);
+BENCHMARK_CAPTURE(bm_build, verlet_list, gdem::verlet_list<T>(0.2))->Arg(2000)->Arg(10000);
+BENCHMARK_CAPTURE(bm_build, all_pairs, gdem::all_pairs<T>{})->Arg(2000);
+
+BENCHMARK_CAPTURE(bm_traverse, verlet_list, gdem::verlet_list<T>(0.2))->Arg(2000)->Arg(10000);
+BENCHMARK_CAPTURE(bm_traverse, linked_cells_every_step, gdem::linked_cells<T>{})
+    ->Arg(2000)
+    ->Arg(10000);
+
+BENCHMARK_CAPTURE(bm_step, constant_volume, gdem::constant_volume<T>(8.68e-4))
+    ->Arg(2000)
+    ->Arg(10000);
+BENCHMARK_CAPTURE(bm_step, constant_stress,
+                  gdem::constant_stress<T>(gdem::stress_control<T>{1e-4, 0.45e-4, 0, 0}))
+    ->Arg(2000)
+    ->Arg(10000);
+BENCHMARK_CAPTURE(bm_step, pressure_shear_rate,
+                  gdem::pressure_shear_rate<T>(gdem::stress_control<T>{1e-4, 0, 0, 8.68e-4}))
+    ->Arg(2000)
+    ->Arg(10000);
+BENCHMARK_CAPTURE(bm_step, fixed_cell, gdem::fixed_cell<T>{})->Arg(2000)->Arg(10000);
+
+BENCHMARK_MAIN();
