@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Build gdem from scratch and run its tests.
 #   bash scripts/test.sh              Release build: all tests, then install + downstream check
-#   bash scripts/test.sh --sanitize   Debug build (-O1) with AddressSanitizer + UBSan: all tests
+#   bash scripts/test.sh --sanitize   Debug build (-O1) with AddressSanitizer + UBSan: the doctest
+#                                     suites (the gdem-run CLI tests run in the Release pass)
 # Installs missing Debian packages first (scripts/deps.sh). Build trees go to build/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,7 +11,7 @@ jobs=$(nproc)
 if [ "${1:-}" = "--sanitize" ]; then
   b=build/sanitize
   cmake -S . -B $b -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DGDEM_SANITIZE=ON \
-        -DGDEM_BUILD_BENCHMARKS=OFF -DGDEM_BUILD_EXAMPLES=ON
+        -DGDEM_BUILD_BENCHMARKS=OFF -DGDEM_BUILD_EXAMPLES=OFF
   cmake --build $b -j"$jobs"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir $b --output-on-failure -j"$jobs"

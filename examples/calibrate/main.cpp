@@ -6,13 +6,15 @@
 //    "steady": {"phi": {"mean": .., "stderr": ..}, "I": {...}, "mu1": {...}, "mu2": {...},
 //               "mu3": {...}, ...},
 //    "flowing": true|false}
-// Runs are grouped by mu_s; arrested runs (flowing = false) are listed but not fitted. Each law is
-// fitted by weighted least squares with the runs' standard errors as sigma
+// Runs are grouped by mu_s (runs that differ only in system.seed are realisations of one state
+// point and are combined first); arrested runs (flowing = false) are listed but not fitted. Each
+// law is fitted by weighted least squares with the runs' standard errors as sigma
 // (gdem/fit/power_law.hpp); if any run of a group lacks a positive error, that law is fitted
 // unweighted (errors then come from the scatter alone). --i-errors adds the errors of I by
 // effective variance. Only A1..A4 are tabulated in the paper; they are strongly correlated with
 // mu_i^0 and alpha_i, so read the comparison together with the fitted offsets and exponents.
 #include <gdem/fit/power_law.hpp>
+#include <gdem/stats/blocking.hpp>
 
 #include <boost/program_options.hpp>
 #include <boost/property_tree/json_parser.hpp>
@@ -39,6 +41,8 @@ struct estimate {
 
 struct run_summary {
   std::string file;
+  std::string point; ///< the state point: every parameter except the seed and the output folder
+  std::size_t realisations = 1;
   double mu_s = 0;
   bool flowing = false;
   estimate phi, inertial, mu1, mu2, mu3;
@@ -81,6 +85,9 @@ std::optional<run_summary> read_summary(const std::string& file, const std::stri
     return std::nullopt;
   }
   r.mu_s = *mu_s;
+  for (const auto& [key, value] : *params)
+    if (key != "system.seed" && key != "run.output")
+      r.point += key + "=" + value.data() + ";";
   r.flowing = root.get<bool>("flowing", false);
   const auto steady = root.get_child_optional("steady");
   if (!steady) {
@@ -105,6 +112,37 @@ std::optional<run_summary> read_summary(const std::string& file, const std::stri
     r.mu3 = *mu3;
   }
   return r;
+}
+
+/// Runs at the same state point (different seeds) are realisations of one point: their means are
+/// combined (gdem::combine_realisations, THEORY.md section 6) before fitting.
+std::vector<run_summary> combine_points(const std::vector<run_summary>& runs) {
+  std::map<std::string, std::vector<run_summary>> by_point;
+  for (const auto& r : runs)
+    by_point[r.point + (r.flowing ? "flowing" : "arrested")].push_back(r);
+  std::vector<run_summary> out;
+  for (const auto& [key, rs] : by_point) {
+    run_summary c = rs.front();
+    c.realisations = rs.size();
+    if (rs.size() > 1 && c.flowing) {
+      auto merge = [&](estimate run_summary::*field) {
+        std::vector<double> m, e;
+        for (const auto& r : rs) {
+          m.push_back((r.*field).mean);
+          e.push_back((r.*field).stderr_);
+        }
+        const auto comb = gdem::combine_realisations(m, e);
+        c.*field = {comb.mean, comb.std_error};
+      };
+      merge(&run_summary::phi);
+      merge(&run_summary::inertial);
+      merge(&run_summary::mu1);
+      merge(&run_summary::mu2);
+      merge(&run_summary::mu3);
+    }
+    out.push_back(c);
+  }
+  return out;
 }
 
 std::optional<gdem::power_law_fit<double>>
@@ -182,6 +220,13 @@ int main(int argc, char** argv) {
   if (groups.empty()) {
     std::cerr << "gdem-calibrate: no usable summaries\n";
     return 1;
+  }
+  for (auto& [mu_s, runs] : groups) {
+    const std::size_t n_files = runs.size();
+    runs = combine_points(runs);
+    if (runs.size() < n_files)
+      std::printf("mu_s = %g: %zu summaries combined into %zu state points (realisations)\n", mu_s,
+                  n_files, runs.size());
   }
 
   using gdem::rheology_law;

@@ -163,11 +163,11 @@ inline gdem::io::json summarise(const std::vector<sample>& all, const gdem::io::
     out["steady"][name]["mean"] = g(r);
     out["steady"][name]["stderr"] = block_error(g);
   }
-  // theta_c from the mean fabric against the window's D (degrees).
+  // theta_c [degrees] from the mean fabric against the window's D.
   const double theta =
       flowing ? gdem::to_degrees(gdem::misalignment_angle<double>(fab, r.strain_rate)) : nan;
-  out["steady"]["theta_c_deg"]["mean"] = theta;
-  out["steady"]["theta_c_deg"]["stderr"] = nan;
+  out["steady"]["theta_c"]["mean"] = theta;
+  out["steady"]["theta_c"]["stderr"] = nan;
   out["window"]["t_start"] = w.front().time;
   out["window"]["t_end"] = w.back().time;
   out["window"]["dissipative"] = r.dissipative;
