@@ -40,7 +40,7 @@ ATOMSTEPS=${ATOMSTEPS:-40000000}
 PHI=0.58
 MU=0.3
 ERATE=8.68e-4
-SKIN=0.2
+SKIN=${SKIN:-0.2}  # Verlet skin on both sides (env override)
 PREPSTEPS=78000 # shear steps of the preparation: strain 3 at erate, dt
 SEED=4242
 
