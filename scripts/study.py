@@ -78,7 +78,7 @@ def main():
     ap.add_argument("--gdem-run", default=os.path.join(here, "..", "build", "release", "examples", "gdem-run"))
     ap.add_argument("--particles", type=int, default=500)
     ap.add_argument("--steps", type=int, default=100000)
-    ap.add_argument("--ratios", default="0.2,0.4,0.5,0.6")
+    ap.add_argument("--ratios", default="0.2,0.4,0.45,0.5,0.55,0.6")
     ap.add_argument("--friction", type=float, default=0.3)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default="out/study")
@@ -102,9 +102,14 @@ def main():
         if rc == 0:
             s = json.load(open(os.path.join(folder, "summary.json")))
             st = s["steady"]
-            row.update(flowing=bool(s["flowing"]), phi=st["phi"]["mean"], phi_err=st["phi"]["stderr"],
-                       I=st["I"]["mean"], I_err=st["I"]["stderr"], mu1=st["mu1"]["mean"],
-                       mu1_err=st["mu1"]["stderr"])
+            num = lambda x: float("nan") if x is None else float(x)  # JSON null: not flowing
+            row.update(flowing=bool(s["flowing"]), phi=num(st["phi"]["mean"]),
+                       phi_err=num(st["phi"]["stderr"]), I=num(st["I"]["mean"]),
+                       I_err=num(st["I"]["stderr"]), mu1=num(st["mu1"]["mean"]),
+                       mu1_err=num(st["mu1"]["stderr"]))
+            if not row["flowing"]:  # arrested: report the stress-based ratio |sigma_xy|/p
+                row["mu1"] = num(st["stress_shear_ratio"]["mean"])
+                row["mu1_err"] = num(st["stress_shear_ratio"]["stderr"])
         rows.append(row)
 
     print()
@@ -113,9 +118,10 @@ def main():
     hdr = f"{'tau/p':>6} {'status':>10} {'flowing':>8} {'I':>18} {'phi':>18} {'mu_1':>18} {'mu_1 fit(I)':>11} {'phi fit(I)':>10}"
     print(hdr)
     print("-" * len(hdr))
+    # mu_1 of an arrested run is the stress ratio |sigma_xy|/p (the rate-based one is 0/0).
     for r in rows:
         mf, pf = fits(a.friction, r["I"]) if r["flowing"] else (float("nan"), float("nan"))
-        pm = lambda k: f"{r[k]:.4f} ± {r[k+'_err']:.4f}" if not math.isnan(r[k]) else "-"
+        pm = lambda k: (f"{r[k]:.4f} ± {r[k+'_err']:.4f}" if not math.isnan(r[k]) else "-")
         print(f"{r['tau_over_p']:>6.2f} {r['status']:>10} {str(r['flowing']):>8} {pm('I'):>18} "
               f"{pm('phi'):>18} {pm('mu1'):>18} {mf:>11.4f} {pf:>10.4f}")
         if r["diagnosis"]:
