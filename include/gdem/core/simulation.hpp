@@ -330,16 +330,7 @@ public:
       if (d2 >= rsum * rsum)
         continue;
       const T dist = std::sqrt(d2);
-      contact_geometry<T> g;
-      g.n = r / dist;
-      g.dist = dist;
-      g.delta = rsum - dist;
-      g.ri = p_.radius[i];
-      g.rj = p_.radius[j];
-      g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
-      g.vij = p_.v[i] - p_.v[j] + l * r;
-      g.wi = p_.w[i];
-      g.wj = p_.w[j];
+      const contact_geometry<T> g = geometry(i, j, r, dist, l, true);
       auto h = hist[k];
       const contact_result<T> c = law_.evaluate(g, h, T(0));
       out.push_back({i, j, g.n, r, c.normal_force});
@@ -467,12 +458,7 @@ public:
       const T dist = r.norm();
       if (dist >= rsum)
         continue;
-      contact_geometry<T> g{};
-      g.n = r / dist;
-      g.dist = dist;
-      g.delta = rsum - dist;
-      g.ri = p_.radius[i];
-      g.rj = p_.radius[j];
+      const contact_geometry<T> g = geometry(i, j, r, dist, mat3<T>::Zero(), false);
       if constexpr (Law::has_history)
         e += law_.energy(g, hist[k]);
       else
@@ -518,6 +504,31 @@ private:
 #endif
     (void)pairs;
     return 1;
+  }
+
+  /// Pair geometry and kinematics for the contact law (THEORY.md section 2): r = r_ij (minimum
+  /// image), dist = |r|; v_ij includes the affine term L r_ij when `affine`.
+  GDEM_ALWAYS_INLINE contact_geometry<T> geometry(std::uint32_t i, std::uint32_t j,
+                                                  const vec3<T>& r, T dist, const mat3<T>& l,
+                                                  bool affine) const {
+    contact_geometry<T> g;
+    g.n = r * (T(1) / dist);
+    g.dist = dist;
+    g.ri = p_.radius[i];
+    g.rj = p_.radius[j];
+    g.delta = g.ri + g.rj - dist;
+    g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
+    g.vij = p_.v[i] - p_.v[j];
+    if (affine)
+      g.vij.noalias() += l * r;
+    if constexpr (Law::needs_spin) {
+      g.wi = p_.w[i];
+      g.wj = p_.w[j];
+    } else {
+      g.wi.setZero();
+      g.wj.setZero();
+    }
+    return g;
   }
 
   /// Run f(i0, i1) over the particles: one contiguous range per thread (static partition, so a
@@ -602,9 +613,6 @@ private:
     const index_pair* pr = pairs_.data();
     const mat3<T> l = ens_.velocity_gradient();
     const bool affine = !l.isZero(T(0));
-    const T* mass = p_.mass.data();
-    const vec3<T>* v = p_.v.data();
-    const vec3<T>* w = p_.w.data();
     mat3<T> virial = mat3<T>::Zero();
     std::size_t bearing = 0, m = 0;
     for (std::size_t k = k0; k < k1; ++k) {
@@ -632,20 +640,7 @@ private:
       ++m;
       const vec3<T> r(rx, ry, rz);
       const T dist = std::sqrt(d2);
-      contact_geometry<T> g;
-      g.n = r * (T(1) / dist);
-      g.dist = dist;
-      g.ri = a.r;
-      g.rj = b.r;
-      g.delta = g.ri + g.rj - dist;
-      g.meff = mass[i] * mass[j] / (mass[i] + mass[j]);
-      g.vij = v[i] - v[j];
-      if (affine)
-        g.vij.noalias() += l * r;
-      if constexpr (Law::needs_spin) {
-        g.wi = w[i];
-        g.wj = w[j];
-      }
+      const contact_geometry<T> g = geometry(i, j, r, dist, l, affine);
       const contact_result<T> c = law_.evaluate(g, hist[k], history_dt);
       f[i] += c.force_i;
       f[j] -= c.force_i;
