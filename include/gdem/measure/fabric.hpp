@@ -69,6 +69,18 @@ template <scalar T>
   return a(2, 2) - T(0.5) * (a(0, 0) + a(1, 1));
 }
 
+namespace detail {
+/// The fabric of an accumulated set of normals: A, the count, Na0.
+template <scalar T>
+fabric<T> make_fabric(const fabric_accumulator<T>& acc) {
+  fabric<T> f;
+  f.tensor = acc.tensor();
+  f.n_contacts = acc.count();
+  f.na0 = fabric_vorticity_anisotropy(f.tensor);
+  return f;
+}
+} // namespace detail
+
 /// A over the network contacts: F_n > 0 and neither end a rattler (`is_rattler` from
 /// count_contacts, size N).
 template <contact_list R, scalar T = contact_scalar_t<R>>
@@ -80,11 +92,7 @@ fabric<T> fabric_tensor(const R& contacts, std::span<const std::uint8_t> is_ratt
     if (is_network_contact(c, is_rattler))
       acc.add(c.n);
   }
-  fabric<T> f;
-  f.tensor = acc.tensor();
-  f.n_contacts = acc.count();
-  f.na0 = fabric_vorticity_anisotropy(f.tensor);
-  return f;
+  return detail::make_fabric(acc);
 }
 
 /// A from bare unit normals (every normal counts).
@@ -93,11 +101,7 @@ fabric<T> fabric_tensor_from_normals(std::span<const vec3<T>> normals) {
   fabric_accumulator<T> acc;
   for (const auto& n : normals)
     acc.add(n);
-  fabric<T> f;
-  f.tensor = acc.tensor();
-  f.n_contacts = acc.count();
-  f.na0 = fabric_vorticity_anisotropy(f.tensor);
-  return f;
+  return detail::make_fabric(acc);
 }
 
 /// theta_c in radians, [0, pi/2]: the angle in the flow plane between the compressive axis d3_hat
