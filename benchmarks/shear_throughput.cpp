@@ -44,7 +44,10 @@ struct options {
   unsigned threads = 1;
   std::size_t sort_every = 8;
   std::string ensemble = "constant_volume";
+  std::string neighbour = "verlet_list";
+  T inner_skin = 0.02;
   unsigned replicate = 1;
+  std::uint64_t segments = 1;
 };
 
 [[noreturn]] void usage(const char* msg) {
@@ -52,7 +55,8 @@ struct options {
             << "\nusage: shear_throughput [--particles N] [--steps S] [--phi F] [--erate R] "
                "[--mu M] [--skin S] [--prep-steps K] [--comp-steps K] [--relax-steps K] "
                "[--seed K] [--state FILE] [--threads T] [--sort-every K] "
-               "[--ensemble constant_volume|constant_stress|pressure_shear_rate] [--replicate K]\n";
+               "[--ensemble constant_volume|constant_stress|pressure_shear_rate] [--replicate K] "
+               "[--neighbour verlet_list|nested_verlet_list] [--inner-skin S] [--segments K]\n";
   std::exit(2);
 }
 
@@ -94,6 +98,12 @@ options parse(int argc, char** argv) {
         o.sort_every = std::stoul(v);
       else if (a == "--ensemble")
         o.ensemble = v;
+      else if (a == "--segments")
+        o.segments = std::max<std::uint64_t>(1, std::stoull(v));
+      else if (a == "--neighbour")
+        o.neighbour = v;
+      else if (a == "--inner-skin")
+        o.inner_skin = std::stod(v);
       else if (a == "--replicate")
         o.replicate = static_cast<unsigned>(std::stoul(v));
       else
@@ -157,40 +167,67 @@ gdem::io::checkpoint<T> prepare(const options& o, const gdem::hooke_calibration<
   return {shear.state(), shear.cell(), T(0), 0};
 }
 
+template <class Nb>
+std::size_t inner_rebuilds(const Nb& nb) {
+  if constexpr (requires { nb.inner_rebuild_count(); })
+    return nb.inner_rebuild_count();
+  else
+    return nb.rebuild_count();
+}
+
 /// Time o.steps steps of the prepared state under ensemble `ens`.
-template <class Ens>
+template <class Ens, class Nb>
 void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_calibration<T>& cal,
-             const Ens& ens) {
+             const Ens& ens, const Nb& nb) {
   const std::size_t n = ck.p.size();
   gdem::step_options<T> so;
   so.dt = cal.dt;
   so.threads = o.threads;
   so.sort_every = o.sort_every;
   gdem::simulation sim(std::move(ck.p), std::move(ck.cell),
-                       gdem::hooke<T>(gdem::to_hooke_params(cal)), ens,
-                       gdem::verlet_list<T>(o.skin), so);
+                       gdem::hooke<T>(gdem::to_hooke_params(cal)), ens, nb, so);
   const T phi = sim.solid_volume_fraction();
   const std::size_t rebuilds0 = sim.neighbour().rebuild_count();
+  const std::size_t inner0 = inner_rebuilds(sim.neighbour());
   const std::size_t flips0 = sim.flip_count();
   sim.enable_timings(true);
   sim.reset_timings();
   const std::clock_t c0 = std::clock();
   const auto t0 = std::chrono::steady_clock::now();
-  sim.run(o.steps);
+  // Optionally time the run in segments and report the fastest one as well: on a shared host
+  // (virtual machines) the fastest segment is the least disturbed estimate of the code's speed.
+  double best_segment = 0;
+  const std::uint64_t seg = std::max<std::uint64_t>(1, o.steps / std::max<std::uint64_t>(1, o.segments));
+  for (std::uint64_t done = 0; done < o.steps; done += seg) {
+    const auto ts = std::chrono::steady_clock::now();
+    const std::uint64_t k = std::min(seg, o.steps - done);
+    sim.run(k);
+    best_segment = std::max(best_segment, double(n) * double(k) / seconds_since(ts));
+  }
   const double loop = seconds_since(t0);
   // CPU use as LAMMPS reports it: below 100% means the process was descheduled (shared machine).
   const double cpu_pct = 100.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / loop;
   const auto& tm = sim.timings();
   const std::size_t rebuilds = sim.neighbour().rebuild_count() - rebuilds0;
+  const std::size_t inner = inner_rebuilds(sim.neighbour()) - inner0;
   const double atom_steps = double(n) * double(o.steps) / loop;
   const double integ = tm.total - tm.neighbour - tm.forces - tm.ensemble;
   auto pct = [&](double x) { return 100.0 * x / loop; };
   std::printf("# gdem shear_throughput: N = %zu, phi = %.4f, erate = %.4g, mu = %.3g, skin = %.3g, "
-              "dt = %.7g (0.02 tc), hooke, verlet_list, %s, %u thread(s), sort every %zu builds\n",
-              n, phi, o.erate, o.mu, o.skin, cal.dt, Ens::name, o.threads, o.sort_every);
+              "dt = %.7g (0.02 tc), hooke, %s, %s, %u thread(s), sort every %zu builds\n",
+              n, phi, o.erate, o.mu, o.skin, cal.dt, Nb::name, Ens::name, o.threads,
+              o.sort_every);
+  if constexpr (requires { nb.inner_skin(); })
+    std::printf("# inner skin = %.3g: %zu inner-list refilterings (every %.1f steps), %zu pairs "
+                "in the outer list\n",
+                nb.inner_skin(), inner, inner ? double(o.steps) / double(inner) : 0.0,
+                sim.neighbour().outer_pairs().size());
   std::printf("Loop time of %.6g s for %llu steps with %zu atoms\n", loop,
               static_cast<unsigned long long>(o.steps), n);
   std::printf("atom-steps/s = %.6e   (%.1f%% CPU use)\n", atom_steps, cpu_pct);
+  if (o.segments > 1)
+    std::printf("fastest of %llu segments: atom-steps/s = %.6e\n",
+                static_cast<unsigned long long>(o.segments), best_segment);
   std::printf("neighbour rebuilds = %zu (every %.1f steps), flips = %zu, pairs in list = %zu, "
               "contacts = %zu (Z = %.3f), p = %.6g, mu_eff = %.4f\n",
               rebuilds, rebuilds ? double(o.steps) / double(rebuilds) : 0.0,
@@ -202,11 +239,23 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
               pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
               pct(loop - tm.total));
   std::printf(
-      "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e rebuilds=%zu "
+      "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e best_segment=%.6e rebuilds=%zu "
       "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f cpu_pct=%.1f\n",
-      n, static_cast<unsigned long long>(o.steps), loop, atom_steps, rebuilds, pct(tm.forces),
+      n, static_cast<unsigned long long>(o.steps), loop, atom_steps, best_segment, rebuilds,
+      pct(tm.forces),
       pct(tm.neighbour), pct(integ), pct(tm.ensemble),
       2.0 * double(sim.contact_count()) / double(n), cpu_pct);
+}
+
+template <class Ens>
+void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_calibration<T>& cal,
+             const Ens& ens) {
+  if (o.neighbour == "verlet_list")
+    measure(std::move(ck), o, cal, ens, gdem::verlet_list<T>(o.skin));
+  else if (o.neighbour == "nested_verlet_list")
+    measure(std::move(ck), o, cal, ens, gdem::nested_verlet_list<T>(o.skin, o.inner_skin));
+  else
+    usage("unknown --neighbour");
 }
 
 } // namespace

@@ -27,6 +27,7 @@
 #include "gdem/neighbour/all_pairs.hpp"
 #include "gdem/neighbour/concepts.hpp"
 #include "gdem/neighbour/linked_cells.hpp"
+#include "gdem/neighbour/nested_verlet_list.hpp"
 #include "gdem/neighbour/verlet_list.hpp"
 #include "gdem/stats/blocking.hpp"
 #include "gdem/stats/steady_state.hpp"

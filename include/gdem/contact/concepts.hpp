@@ -13,7 +13,10 @@
 
 #include "gdem/core/types.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <concepts>
+#include <limits>
 
 namespace gdem {
 
@@ -78,6 +81,52 @@ GDEM_ALWAYS_INLINE constexpr void lever_arms(const contact_geometry<T>& g, lever
     lj = g.rj;
   }
 }
+
+/// The Cundall–Strack tangential spring shared by hooke and hertz_mindlin (THEORY.md section 2),
+/// written out in scalars: Eigen's partial packets for 3-vectors cost about twice the
+/// instructions here, and this runs once per contact per step.
+///   v_t = v_ij - (v_ij . n) n - (l_i w_i + l_j w_j) x n;  u += v_t dt;  u -= (u . n) n;
+///   f_t = -kt u - damp_t v_t;  if |f_t| > cap: f_t <- cap f_t/|f_t|, u = -(f_t + damp_t v_t)/kt
+/// (`inv_kt` = 1/kt, or 0 when kt = 0, which then leaves u = 0 when sliding).
+/// On return ft holds f_t and nxft = n x f_t.
+template <scalar T>
+GDEM_ALWAYS_INLINE void cundall_strack(const contact_geometry<T>& g, T vn, T li, T lj,
+                                       vec3<T>& u, T dt, T kt, T inv_kt, T damp_t, T cap,
+                                       T (&ft)[3], T (&nxft)[3]) noexcept {
+  const T nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  const T wx = li * g.wi[0] + lj * g.wj[0], wy = li * g.wi[1] + lj * g.wj[1],
+          wz = li * g.wi[2] + lj * g.wj[2];
+  const T vtx = g.vij[0] - vn * nx - (wy * nz - wz * ny);
+  const T vty = g.vij[1] - vn * ny - (wz * nx - wx * nz);
+  const T vtz = g.vij[2] - vn * nz - (wx * ny - wy * nx);
+  T ux = u[0] + vtx * dt, uy = u[1] + vty * dt, uz = u[2] + vtz * dt;
+  const T un = ux * nx + uy * ny + uz * nz;
+  ux -= un * nx;
+  uy -= un * ny;
+  uz -= un * nz;
+  T fx = -kt * ux - damp_t * vtx, fy = -kt * uy - damp_t * vty, fz = -kt * uz - damp_t * vtz;
+  // Coulomb cap without a branch (the sliding state is data dependent and mispredicts):
+  // scale = min(1, cap/|f_t|), and the spring is reset only where scale < 1.
+  const T ft2 = fx * fx + fy * fy + fz * fz;
+  const T scale = std::min(T(1), cap / std::sqrt(std::max(ft2, std::numeric_limits<T>::min())));
+  const bool sliding = scale < T(1);
+  fx *= scale;
+  fy *= scale;
+  fz *= scale;
+  ux = sliding ? -(fx + damp_t * vtx) * inv_kt : ux;
+  uy = sliding ? -(fy + damp_t * vty) * inv_kt : uy;
+  uz = sliding ? -(fz + damp_t * vtz) * inv_kt : uz;
+  u[0] = ux;
+  u[1] = uy;
+  u[2] = uz;
+  ft[0] = fx;
+  ft[1] = fy;
+  ft[2] = fz;
+  nxft[0] = ny * fz - nz * fy;
+  nxft[1] = nz * fx - nx * fz;
+  nxft[2] = nx * fy - ny * fx;
+}
+
 } // namespace detail
 
 } // namespace gdem

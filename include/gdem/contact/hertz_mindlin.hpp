@@ -54,24 +54,14 @@ struct hertz_mindlin {
     const T fn = poly * (p_.kn * g.delta - p_.gamma_n * g.meff * vn);
     T li, lj;
     detail::lever_arms(g, p_.lever, li, lj);
-    const vec3<T> vt = g.vij - vn * g.n - (li * g.wi + lj * g.wj).cross(g.n);
-    u += vt * dt;
-    u -= u.dot(g.n) * g.n;
     const T kt = poly * p_.kt;
-    const T damp_t = poly * p_.gamma_t * g.meff;
-    vec3<T> ft = -kt * u - damp_t * vt;
-    const T ft2 = ft.squaredNorm();
-    const T cap = p_.mu_s * std::abs(fn);
-    if (ft2 > cap * cap) {
-      if (ft2 > T(0))
-        ft *= cap / std::sqrt(ft2);
-      if (kt > T(0))
-        u = -(ft + damp_t * vt) / kt;
-      else
-        u.setZero();
-    }
-    const vec3<T> nxft = g.n.cross(ft);
-    return {fn * g.n + ft, -li * nxft, -lj * nxft, fn};
+    T ft[3], nxft[3];
+    detail::cundall_strack(g, vn, li, lj, u, dt, kt, kt > T(0) ? T(1) / kt : T(0),
+                           poly * p_.gamma_t * g.meff, p_.mu_s * std::abs(fn), ft, nxft);
+    return {{fn * g.n[0] + ft[0], fn * g.n[1] + ft[1], fn * g.n[2] + ft[2]},
+            {-li * nxft[0], -li * nxft[1], -li * nxft[2]},
+            {-lj * nxft[0], -lj * nxft[1], -lj * nxft[2]},
+            fn};
   }
 
   /// Elastic energy: (2/5) kn sqrt(R_eff) delta^(5/2) + (1/2) kt sqrt(delta R_eff) |u_t|^2.

@@ -43,7 +43,9 @@ struct hooke {
   };
 
   hooke() = default;
-  explicit hooke(const params& p) : p_(p) { validate(p_); }
+  explicit hooke(const params& p) : p_(p), inv_kt_(p.kt > T(0) ? T(1) / p.kt : T(0)) {
+    validate(p_);
+  }
 
   static void validate(const params& p) {
     detail::require(p.kn > T(0), "contact.kn", "normal stiffness must be > 0");
@@ -61,24 +63,13 @@ struct hooke {
     const T fn = p_.kn * g.delta - p_.gamma_n * g.meff * vn;
     T li, lj;
     detail::lever_arms(g, p_.lever, li, lj);
-    const vec3<T> vt = g.vij - vn * g.n - (li * g.wi + lj * g.wj).cross(g.n);
-    u += vt * dt;
-    u -= u.dot(g.n) * g.n;
-    const T damp_t = p_.gamma_t * g.meff;
-    vec3<T> ft = -p_.kt * u - damp_t * vt;
-    const T ft2 = ft.squaredNorm();
-    const T cap = p_.mu_s * std::abs(fn);
-    if (ft2 > cap * cap) {
-      if (ft2 > T(0)) {
-        ft *= cap / std::sqrt(ft2);
-      }
-      if (p_.kt > T(0))
-        u = -(ft + damp_t * vt) / p_.kt;
-      else
-        u.setZero();
-    }
-    const vec3<T> nxft = g.n.cross(ft);
-    return {fn * g.n + ft, -li * nxft, -lj * nxft, fn};
+    T ft[3], nxft[3];
+    detail::cundall_strack(g, vn, li, lj, u, dt, p_.kt, inv_kt_, p_.gamma_t * g.meff,
+                           p_.mu_s * std::abs(fn), ft, nxft);
+    return {{fn * g.n[0] + ft[0], fn * g.n[1] + ft[1], fn * g.n[2] + ft[2]},
+            {-li * nxft[0], -li * nxft[1], -li * nxft[2]},
+            {-lj * nxft[0], -lj * nxft[1], -lj * nxft[2]},
+            fn};
   }
 
   /// Elastic energy stored in the contact: kn delta^2/2 + kt |u_t|^2/2.
@@ -100,6 +91,7 @@ struct hooke {
 
 private:
   params p_{};
+  T inv_kt_ = 1; ///< 1/kt (0 when kt = 0)
 };
 
 /// Contact parameters of THEORY.md section 1 from the dimensionless damping gamma_n tc.

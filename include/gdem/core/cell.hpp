@@ -102,12 +102,12 @@ public:
   }
 
   /// Minimum-image reduced separation for wrapped coordinates (both in [0,1)): the difference
-  /// lies in (-1, 1), so round() is d > 1/2 minus d < -1/2 (branch-free, no libm call).
+  /// lies in (-1, 1) and round() is detail::round_small (branch-free, no libm call).
   [[nodiscard]] GDEM_ALWAYS_INLINE static vec3<T>
   min_image_reduced_wrapped(const vec3<T>& si, const vec3<T>& sj) noexcept {
     vec3<T> d = si - sj;
     for (int k = 0; k < 3; ++k)
-      d[k] -= T(d[k] > T(0.5)) - T(d[k] < T(-0.5));
+      d[k] -= detail::round_small(d[k]);
     return d;
   }
 

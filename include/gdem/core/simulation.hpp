@@ -256,7 +256,7 @@ public:
     const int nt = threads_for(pairs_.size());
     if (nt <= 1) {
       pair_totals tot;
-      accumulate(0, pairs_.size(), p_.f.data(), p_.torque.data(), true, history_dt, tot);
+      accumulate(0, n, p_.f.data(), p_.torque.data(), true, history_dt, tot, contact_buffer_);
       virial_ = tot.virial;
       contacts_ = tot.touching;
       force_bearing_ = tot.bearing;
@@ -278,11 +278,17 @@ public:
       auto& b = buffers_[static_cast<std::size_t>(t)];
       b.f.resize(n);
       b.torque.resize(n);
+      // Rows split where the pair count crosses t/nt of the list (fixed for a given list).
       const std::size_t m = pairs_.size();
-      const std::size_t k0 = m * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-      const std::size_t k1 = m * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
-      accumulate(k0, k1, b.f.data(), b.torque.data(), true, history_dt,
-                 tot[static_cast<std::size_t>(t)]);
+      auto row_at = [&](int q) {
+        const std::size_t k = m * static_cast<std::size_t>(q) / static_cast<std::size_t>(nt);
+        return static_cast<std::size_t>(std::lower_bound(row_.begin(), row_.end(), k) -
+                                        row_.begin());
+      };
+      const std::size_t r0 = t == 0 ? 0 : std::min(row_at(t), n);
+      const std::size_t r1 = t + 1 == nt ? n : std::min(row_at(t + 1), n);
+      accumulate(r0, r1, b.f.data(), b.torque.data(), true, history_dt,
+                 tot[static_cast<std::size_t>(t)], b.contacts);
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
@@ -489,12 +495,23 @@ private:
   struct alignas(32) packed {
     T x, y, z, r;
   };
+  struct alignas(64) kinematics {
+    T vx, vy, vz, m, wx, wy, wz, pad;
+  };
   struct pair_totals {
     mat3<T> virial = mat3<T>::Zero();
     std::size_t touching = 0, bearing = 0;
   };
+  /// A touching pair found by the first kernel pass (see accumulate).
+  struct buffered_contact {
+    T rx, ry, rz, d2;
+    typename Law::history_type u;
+    std::uint32_t k;
+  };
+  static constexpr std::size_t block = 256; ///< pairs per kernel block (buffer stays in L1)
   struct force_buffer {
     typename particles<T>::vec_array f, torque;
+    std::vector<buffered_contact> contacts;
   };
 
   int threads_for(std::size_t pairs) const noexcept {
@@ -558,6 +575,7 @@ private:
       if (!saved_pending_)
         history_.save(pairs_, p_.id);
       pairs_.swap(scratch_pairs_);
+      group_pairs();
       history_.restore(pairs_, p_.id);
       saved_pending_ = false;
     }
@@ -590,15 +608,18 @@ private:
     reorder(order);
   }
 
-  /// The fused kernel over pairs [k0, k1): forces and torques into f/tq (zeroed first when
-  /// `zero`), contact virial and counts into tot, in one pass over the list reading the packed
-  /// (s, R) mirror; histories of non-touching pairs are reset (an unconditional store: a branch on
-  /// whether the pair just separated mispredicts). A two-pass variant (compact touching list,
-  /// then the law) measured slower here.
-  /// Reduced coordinates are in [0,1), so the minimum image of a reduced difference d in (-1, 1)
-  /// is d - [d > 1/2] + [d < -1/2].
-  void accumulate(std::size_t k0, std::size_t k1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
-                  pair_totals& tot) {
+  /// The force kernel over the rows [r0, r1) of the pair list (grouped by first index, `row_`):
+  /// forces and torques into f/tq (zeroed first when `zero`), contact virial and counts into tot.
+  /// The list is processed in blocks of `block` pairs, each in two passes:
+  ///   1. distances for every pair (packed (s, R) mirror); a touching pair is appended to a small
+  ///      contact buffer (with its branch vector and history), written unconditionally and kept
+  ///      by advancing the count, and every history slot is reset — no data-dependent branch;
+  ///   2. the contact law for the buffered contacts, with no branch on the contact state, so that
+  ///      the long sqrt/division chains of successive contacts overlap; histories written back.
+  /// Reduced coordinates are wrapped into [0,1), so a reduced difference lies in (-1, 1) and its
+  /// minimum image is d - round_small(d).
+  void accumulate(std::size_t r0, std::size_t r1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
+                  pair_totals& tot, std::vector<buffered_contact>& buf) {
     const std::size_t n = p_.size();
     if (zero)
       for (std::size_t i = 0; i < n; ++i) {
@@ -608,60 +629,141 @@ private:
     const mat3<T>& hm = cell_.h();
     const T h00 = hm(0, 0), h01 = hm(0, 1), h02 = hm(0, 2), h11 = hm(1, 1), h12 = hm(1, 2),
             h22 = hm(2, 2);
-    auto& hist = history_.values();
+    auto* hist = history_.values().data();
     const packed* sr = sr_.data();
+    const kinematics* kv = kin_.data();
     const index_pair* pr = pairs_.data();
     const mat3<T> l = ens_.velocity_gradient();
     const bool affine = !l.isZero(T(0));
-    mat3<T> virial = mat3<T>::Zero();
-    std::size_t bearing = 0, m = 0;
-    for (std::size_t k = k0; k < k1; ++k) {
-      const std::uint32_t i = pr[k].i, j = pr[k].j;
-      const packed& a = sr[i];
-      const packed& b = sr[j];
-      T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
-      dx -= T(dx > T(0.5)) - T(dx < T(-0.5));
-      dy -= T(dy > T(0.5)) - T(dy < T(-0.5));
-      dz -= T(dz > T(0.5)) - T(dz < T(-0.5));
-      const T rz = h22 * dz;
-      const T ry = h11 * dy + h12 * dz;
-      const T rx = h00 * dx + h01 * dy + h02 * dz;
-      const T d2 = rx * rx + ry * ry + rz * rz;
-      const T rsum = a.r + b.r;
-      if (d2 >= rsum * rsum) {
+    const T l00 = l(0, 0), l01 = l(0, 1), l02 = l(0, 2), l10 = l(1, 0), l11 = l(1, 1),
+            l12 = l(1, 2), l20 = l(2, 0), l21 = l(2, 1), l22 = l(2, 2);
+    T w00 = 0, w01 = 0, w02 = 0, w10 = 0, w11 = 0, w12 = 0, w20 = 0, w21 = 0, w22 = 0;
+    std::size_t bearing = 0, touching = 0;
+    buf.resize(block + 1);
+    buffered_contact* cb = buf.data();
+    const std::size_t k_end = row_[r1];
+    for (std::size_t k0 = row_[r0]; k0 < k_end; k0 += block) {
+      const std::size_t k1 = std::min(k_end, k0 + block);
+      // Pass 1: distances; touching pairs to the buffer.
+      std::size_t m = 0;
+      for (std::size_t k = k0; k < k1; ++k) {
+        const packed& a = sr[pr[k].i];
+        const packed& b = sr[pr[k].j];
+        T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+        dx -= detail::round_small(dx);
+        dy -= detail::round_small(dy);
+        dz -= detail::round_small(dz);
+        buffered_contact& e = cb[m];
+        e.rz = h22 * dz;
+        e.ry = h11 * dy + h12 * dz;
+        e.rx = h00 * dx + h01 * dy + h02 * dz;
+        e.d2 = e.rx * e.rx + e.ry * e.ry + e.rz * e.rz;
+        e.k = static_cast<std::uint32_t>(k);
         if constexpr (Law::has_history) {
-          if constexpr (requires(typename Law::history_type & h) { h *= T(1); })
-            hist[k].setZero();
-          else
-            hist[k] = contact_history<Law>::zero();
+          e.u = hist[k];
+          hist[k] = contact_history<Law>::zero();
         }
-        continue;
+        const T rsum = a.r + b.r;
+        m += e.d2 < rsum * rsum ? 1 : 0;
       }
-      ++m;
-      const vec3<T> r(rx, ry, rz);
-      const T dist = std::sqrt(d2);
-      const contact_geometry<T> g = geometry(i, j, r, dist, l, affine);
-      const contact_result<T> c = law_.evaluate(g, hist[k], history_dt);
-      f[i] += c.force_i;
-      f[j] -= c.force_i;
-      if constexpr (Law::needs_spin) {
-        tq[i] += c.torque_i;
-        tq[j] += c.torque_j;
+      touching += m;
+      // Pass 2: the contact law on the touching pairs.
+      for (std::size_t q = 0; q < m; ++q) {
+        buffered_contact& e = cb[q];
+        const std::uint32_t i = pr[e.k].i, j = pr[e.k].j;
+        const kinematics& ki = kv[i];
+        const kinematics& kj = kv[j];
+        const T rx = e.rx, ry = e.ry, rz = e.rz;
+        const T dist = std::sqrt(e.d2);
+        const T inv = T(1) / dist;
+        contact_geometry<T> g;
+        g.n = vec3<T>(rx * inv, ry * inv, rz * inv);
+        g.dist = dist;
+        g.ri = sr[i].r;
+        g.rj = sr[j].r;
+        g.delta = g.ri + g.rj - dist;
+        g.meff = ki.m * kj.m / (ki.m + kj.m);
+        T vx = ki.vx - kj.vx, vy = ki.vy - kj.vy, vz = ki.vz - kj.vz;
+        if (affine) {
+          vx += l00 * rx + l01 * ry + l02 * rz;
+          vy += l10 * rx + l11 * ry + l12 * rz;
+          vz += l20 * rx + l21 * ry + l22 * rz;
+        }
+        g.vij = vec3<T>(vx, vy, vz);
+        if constexpr (Law::needs_spin) {
+          g.wi = vec3<T>(ki.wx, ki.wy, ki.wz);
+          g.wj = vec3<T>(kj.wx, kj.wy, kj.wz);
+        } else {
+          g.wi.setZero();
+          g.wj.setZero();
+        }
+        const contact_result<T> c = law_.evaluate(g, e.u, history_dt);
+        if constexpr (Law::has_history)
+          hist[e.k] = e.u;
+        const T fx = c.force_i[0], fy = c.force_i[1], fz = c.force_i[2];
+        T* fi = f[i].data();
+        T* fj = f[j].data();
+        fi[0] += fx;
+        fi[1] += fy;
+        fi[2] += fz;
+        fj[0] -= fx;
+        fj[1] -= fy;
+        fj[2] -= fz;
+        if constexpr (Law::needs_spin) {
+          T* ti = tq[i].data();
+          T* tj = tq[j].data();
+          ti[0] += c.torque_i[0];
+          ti[1] += c.torque_i[1];
+          ti[2] += c.torque_i[2];
+          tj[0] += c.torque_j[0];
+          tj[1] += c.torque_j[1];
+          tj[2] += c.torque_j[2];
+        }
+        w00 += rx * fx;
+        w01 += rx * fy;
+        w02 += rx * fz;
+        w10 += ry * fx;
+        w11 += ry * fy;
+        w12 += ry * fz;
+        w20 += rz * fx;
+        w21 += rz * fy;
+        w22 += rz * fz;
+        bearing += c.normal_force > T(0) ? 1 : 0;
       }
-      virial.noalias() += r * c.force_i.transpose();
-      bearing += c.normal_force > T(0) ? 1 : 0;
     }
+    mat3<T> virial;
+    virial << w00, w01, w02, w10, w11, w12, w20, w21, w22;
+    const std::size_t m = touching;
     tot.virial = virial;
     tot.touching = m;
     tot.bearing = bearing;
   }
 
-  /// Refresh the packed (s, R) mirror the first kernel pass streams.
+  /// Refresh the packed mirrors the kernel reads: (s, R) and (v', m, w).
   void pack_positions() {
     const std::size_t n = p_.size();
     sr_.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
+    kin_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
       sr_[i] = {p_.s[i][0], p_.s[i][1], p_.s[i][2], p_.radius[i]};
+      kin_[i] = {p_.v[i][0], p_.v[i][1], p_.v[i][2], p_.mass[i],
+                 p_.w[i][0], p_.w[i][1], p_.w[i][2], T(0)};
+    }
+  }
+
+  /// Group the pair list by its first index (stable counting sort) and fill row_.
+  void group_pairs() {
+    const std::size_t n = p_.size();
+    row_.assign(n + 1, 0);
+    for (const auto& pr : pairs_)
+      ++row_[pr.i + 1];
+    for (std::size_t i = 0; i < n; ++i)
+      row_[i + 1] += row_[i];
+    scratch_pairs_.resize(pairs_.size());
+    fill_.assign(row_.begin(), row_.end() - 1);
+    for (const auto& pr : pairs_)
+      scratch_pairs_[fill_[pr.i]++] = pr;
+    pairs_.swap(scratch_pairs_);
   }
 
   void validate() {
@@ -729,7 +831,10 @@ private:
   bool rebuilt_ = false;
   std::size_t builds_since_sort_ = 0;
   std::vector<force_buffer> buffers_;
+  std::vector<buffered_contact> contact_buffer_;
   std::vector<packed> sr_;
+  std::vector<kinematics> kin_;
+  std::vector<std::size_t> row_, fill_;
   bool saved_pending_ = false;
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();

@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Dense>
+#include <cfloat>
+#include <cmath>
 #include <concepts>
 #include <cstdint>
 #include <stdexcept>
@@ -55,6 +57,24 @@ public:
 };
 
 namespace detail {
+/// Nearest integer of a small x (|x| < 2^51 for double, 2^22 for float), ties to even, in two
+/// additions: x + 1.5 2^52 rounds to an integer in round-to-nearest mode. No libm call and no
+/// SSE4.1 needed, and it vectorises. Under -ffast-math (which may fold the additions) or excess
+/// precision it falls back to std::nearbyint.
+template <class T>
+GDEM_ALWAYS_INLINE T round_small(T x) noexcept {
+#if !defined(__FAST_MATH__) && defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
+  if constexpr (std::same_as<T, double>) {
+    constexpr double c = 6755399441055744.0; // 1.5 * 2^52
+    return (x + c) - c;
+  } else if constexpr (std::same_as<T, float>) {
+    constexpr float c = 12582912.0f; // 1.5 * 2^23
+    return (x + c) - c;
+  } else
+#endif
+    return std::nearbyint(x);
+}
+
 inline void require(bool ok, const char* name, const std::string& what) {
   if (!ok)
     throw parameter_error(name, what);

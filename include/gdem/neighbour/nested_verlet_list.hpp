@@ -1,0 +1,89 @@
+// gdem/neighbour/nested_verlet_list.hpp — a two-level Verlet list: an outer list with the usual
+// skin, rebuilt rarely by linked cells, and a thin inner list filtered from it, which is what the
+// force loop reads.
+//
+// In a dense granular packing most pairs within r_c + skin do not touch (at phi = 0.58 and skin
+// 0.2, about 1.1 touching pairs per particle out of 5.3 listed), and the force loop pays for each
+// of them every step. The inner list keeps the pairs with |r_ij| < min(r_c, R_i + R_j) + s_in
+// (s_in = inner_skin, per-pair radii) taken from the outer list; it is refiltered when the
+// displacement criterion of verlet_list.hpp with skin s_in trips, which costs one pass over the
+// outer list (no binning). At that moment the outer list is itself rebuilt if it may miss a pair
+// now closer than r_c + s_in, i.e. when
+//   2 max_i |H_b ds_i| + ||H H_b^-1 - I||_2 (r_c + skin) > skin - s_in
+// (positions and cell since the outer build). Validity: a pair left out of the inner list was at
+// least min(r_c, R_i + R_j) + s_in apart at the filtering, and the inner criterion guarantees that
+// no such pair has come closer than min(r_c, R_i + R_j) since, so every touching pair is listed.
+// The list therefore holds every pair with |r_ij| < min(r_c, R_i + R_j); with r_c >= R_i + R_j (the
+// simulation's cutoff is twice the largest radius) that is every touching pair.
+//
+// `update` returns true whenever the inner list changes (the simulation then remaps histories);
+// rebuild_count() counts the outer builds (binning), inner_rebuild_count() the refilterings.
+#pragma once
+
+#include "gdem/neighbour/verlet_list.hpp"
+
+#include <algorithm>
+
+namespace gdem {
+
+template <scalar T = double>
+class nested_verlet_list {
+public:
+  using scalar_type = T;
+  static constexpr const char* name = "nested_verlet_list";
+
+  /// `skin`: the outer list's skin [a]; `inner_skin`: the inner list's, in [0, skin] [a].
+  explicit nested_verlet_list(T skin = T(0.2), T inner_skin = T(0.02))
+      : skin_(skin), inner_skin_(inner_skin) {
+    detail::require(skin >= T(0), "neighbour.skin", "must be >= 0");
+    detail::require(inner_skin >= T(0) && inner_skin <= skin, "neighbour.inner_skin",
+                    "must be in [0, neighbour.skin]");
+  }
+
+  bool update(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, bool force,
+              pair_vector& out) {
+    const bool fresh = force || !built_ || p.size() != outer_ref_.size();
+    if (!fresh && !inner_ref_.exceeded(p, c, cutoff + inner_skin_, inner_skin_))
+      return false;
+    if (fresh || outer_ref_.exceeded(p, c, cutoff + skin_, skin_ - inner_skin_)) {
+      binning_.build_pairs(p, c, cutoff + skin_, outer_);
+      outer_ref_.record(p, c);
+      built_ = true;
+      ++rebuilds_;
+    }
+    filter(p, c, cutoff, out);
+    inner_ref_.record(p, c);
+    ++inner_rebuilds_;
+    return true;
+  }
+
+  /// Outer builds (binning), forced ones included.
+  [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }
+  /// Inner refilterings (each outer build is followed by one).
+  [[nodiscard]] std::size_t inner_rebuild_count() const noexcept { return inner_rebuilds_; }
+  /// The outer skin (what bounds the cell width: binning uses r_c + skin).
+  [[nodiscard]] T skin() const noexcept { return skin_; }
+  [[nodiscard]] T inner_skin() const noexcept { return inner_skin_; }
+  /// The outer list (every pair within r_c + skin at its build).
+  [[nodiscard]] const pair_vector& outer_pairs() const noexcept { return outer_; }
+
+private:
+  void filter(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, pair_vector& out) const {
+    out.clear();
+    for (const index_pair& pr : outer_) {
+      const T reach = std::min(cutoff, p.radius[pr.i] + p.radius[pr.j]) + inner_skin_;
+      const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(p.s[pr.i], p.s[pr.j]);
+      if (c.to_real_fast(d).squaredNorm() < reach * reach)
+        out.push_back(pr);
+    }
+  }
+
+  T skin_, inner_skin_;
+  bool built_ = false;
+  detail::cell_binning<T> binning_;
+  detail::displacement_reference<T> outer_ref_, inner_ref_;
+  pair_vector outer_;
+  std::size_t rebuilds_ = 0, inner_rebuilds_ = 0;
+};
+
+} // namespace gdem
