@@ -58,6 +58,7 @@ void bm_contact(benchmark::State& state, Law law) {
     g.delta = T(1e-4) * (T(1) + u(gen));
     g.dist = T(1) - g.delta;
     g.ri = g.rj = T(0.5);
+    g.inv_rsum = 1.0 / (g.ri + g.rj);
     g.meff = T(0.5);
     g.vij = gdem::vec3<T>(u(gen), u(gen), u(gen)) * T(1e-3);
     g.wi = gdem::vec3<T>(u(gen), u(gen), u(gen)) * T(1e-3);

@@ -232,6 +232,7 @@ TEST_CASE("Coulomb law at one contact: stick, slide and elastic unloading") {
   g.n = vec3(0, 0, 1);
   g.ri = 0.45;
   g.rj = 0.55;
+  g.inv_rsum = 1.0 / (g.ri + g.rj);
   g.delta = 0.013;
   g.dist = g.ri + g.rj - g.delta;
   g.meff = 0.4;
@@ -289,6 +290,7 @@ TEST_CASE("tangential force and torques from spin follow the lever arms") {
     g.n = vec3(0, 0, 1);
     g.ri = 0.45;
     g.rj = 0.55;
+    g.inv_rsum = 1.0 / (g.ri + g.rj);
     g.delta = 0.02;
     g.dist = g.ri + g.rj - g.delta;
     g.meff = 0.35;
@@ -551,6 +553,7 @@ TEST_CASE_TEMPLATE("the elastic normal force is minus the derivative of the cont
   g.n = vec3(0, 1, 0);
   g.ri = 0.47;
   g.rj = 0.52;
+  g.inv_rsum = 1.0 / (g.ri + g.rj);
   g.meff = 0.4;
   g.vij = g.wi = g.wj = vec3::Zero();
   auto energy_at = [&](double delta) {
@@ -584,6 +587,7 @@ TEST_CASE("Hertz–Mindlin scales every coefficient by sqrt(delta R_eff)") {
   g.n = vec3(1, 0, 0);
   g.ri = 0.5;
   g.rj = 0.4;
+  g.inv_rsum = 1.0 / (g.ri + g.rj);
   g.delta = 0.03;
   g.dist = g.ri + g.rj - g.delta;
   g.meff = 0.3;

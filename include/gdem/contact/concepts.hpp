@@ -27,6 +27,7 @@ struct contact_geometry {
   T dist;         ///< |r_ij|
   T delta;        ///< overlap (R_i + R_j) - |r_ij| > 0
   T ri, rj;       ///< radii
+  T inv_rsum;     ///< 1/(R_i + R_j) (the force loop gets it from a division it shares)
   T meff;         ///< effective mass m_i m_j / (m_i + m_j)
   vec3<T> vij;    ///< relative velocity v'_i - v'_j + L r_ij (affine term included)
   vec3<T> wi, wj; ///< angular velocities (unused when !needs_spin)
@@ -73,7 +74,7 @@ template <scalar T>
 GDEM_ALWAYS_INLINE constexpr void lever_arms(const contact_geometry<T>& g, lever_arm mode, T& li,
                                              T& lj) noexcept {
   if (mode == lever_arm::proportional) {
-    const T inv = g.dist / (g.ri + g.rj);
+    const T inv = g.dist * g.inv_rsum;
     li = g.ri * inv;
     lj = g.rj * inv;
   } else {
@@ -105,17 +106,16 @@ GDEM_ALWAYS_INLINE void cundall_strack(const contact_geometry<T>& g, T vn, T li,
   uy -= un * ny;
   uz -= un * nz;
   T fx = -kt * ux - damp_t * vtx, fy = -kt * uy - damp_t * vty, fz = -kt * uz - damp_t * vtz;
-  // Coulomb cap without a branch (the sliding state is data dependent and mispredicts):
-  // scale = min(1, cap/|f_t|), and the spring is reset only where scale < 1.
   const T ft2 = fx * fx + fy * fy + fz * fz;
-  const T scale = std::min(T(1), cap / std::sqrt(std::max(ft2, std::numeric_limits<T>::min())));
-  const bool sliding = scale < T(1);
-  fx *= scale;
-  fy *= scale;
-  fz *= scale;
-  ux = sliding ? -(fx + damp_t * vtx) * inv_kt : ux;
-  uy = sliding ? -(fy + damp_t * vty) * inv_kt : uy;
-  uz = sliding ? -(fz + damp_t * vtz) * inv_kt : uz;
+  if (ft2 > cap * cap) { // sliding (ft2 > 0 here)
+    const T scale = cap / std::sqrt(ft2);
+    fx *= scale;
+    fy *= scale;
+    fz *= scale;
+    ux = -(fx + damp_t * vtx) * inv_kt;
+    uy = -(fy + damp_t * vty) * inv_kt;
+    uz = -(fz + damp_t * vtz) * inv_kt;
+  }
   u[0] = ux;
   u[1] = uy;
   u[2] = uz;

@@ -49,7 +49,7 @@ struct hertz_mindlin {
 
   GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u,
                                                 T dt) const noexcept {
-    const T poly = std::sqrt(g.delta * g.ri * g.rj / (g.ri + g.rj));
+    const T poly = std::sqrt(g.delta * g.ri * g.rj * g.inv_rsum);
     const T vn = g.vij.dot(g.n);
     const T fn = poly * (p_.kn * g.delta - p_.gamma_n * g.meff * vn);
     T li, lj;

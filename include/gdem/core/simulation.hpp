@@ -534,6 +534,7 @@ private:
     g.ri = p_.radius[i];
     g.rj = p_.radius[j];
     g.delta = g.ri + g.rj - dist;
+    g.inv_rsum = T(1) / (g.ri + g.rj);
     g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
     g.vij = p_.v[i] - p_.v[j];
     if (affine)
@@ -675,14 +676,18 @@ private:
         const kinematics& kj = kv[j];
         const T rx = e.rx, ry = e.ry, rz = e.rz;
         const T dist = std::sqrt(e.d2);
-        const T inv = T(1) / dist;
         contact_geometry<T> g;
-        g.n = vec3<T>(rx * inv, ry * inv, rz * inv);
-        g.dist = dist;
         g.ri = sr[i].r;
         g.rj = sr[j].r;
-        g.delta = g.ri + g.rj - dist;
-        g.meff = ki.m * kj.m / (ki.m + kj.m);
+        // One division for 1/|r|, 1/(R_i + R_j) and 1/(m_i + m_j).
+        const T rsum = g.ri + g.rj, msum = ki.m + kj.m;
+        const T qd = T(1) / (dist * rsum * msum);
+        const T inv = rsum * msum * qd;
+        g.n = vec3<T>(rx * inv, ry * inv, rz * inv);
+        g.dist = dist;
+        g.delta = rsum - dist;
+        g.inv_rsum = dist * msum * qd;
+        g.meff = ki.m * kj.m * (dist * rsum * qd);
         T vx = ki.vx - kj.vx, vy = ki.vy - kj.vy, vz = ki.vz - kj.vz;
         if (affine) {
           vx += l00 * rx + l01 * ry + l02 * rz;
