@@ -21,6 +21,14 @@ target_compile_features(gdem INTERFACE cxx_std_20)
 target_include_directories(gdem INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gdem INTERFACE Eigen3::Eigen Boost::headers)
+# The force loop evaluates contacts in batches that the compiler vectorises only if square roots
+# need not set errno and selects may be computed speculatively (Clang's default; GCC needs
+# -fno-trapping-math). Neither changes any result (IEEE arithmetic, no reassociation); code that
+# reads errno or floating-point exception flags after math calls in the same translation unit is
+# affected. A consumer not using this target gets the same results from scalar code
+# (docs/performance.md).
+target_compile_options(gdem INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-fno-math-errno -fno-trapping-math>)
 set(GDEM_WITH_OPENMP OFF)
 if(GDEM_OPENMP)
   find_package(OpenMP COMPONENTS CXX)

@@ -42,6 +42,19 @@ struct contact_result {
   T normal_force;   ///< signed total normal force F_n (damping included; > 0 is repulsive)
 };
 
+/// One contact in scalars: the lane of a structure-of-arrays batch (the force loop evaluates
+/// contacts in batches so that the arithmetic vectorises across contacts). Inputs as in
+/// contact_geometry (n = (nx, ny, nz), v_ij = (vx, vy, vz), w_i, w_j), the 3-vector history
+/// (ux, uy, uz) in and out (unused by laws without history), and the results: force on i
+/// (fx, fy, fz), torques on i and j, signed normal force fn.
+template <scalar T>
+struct contact_lane {
+  T nx, ny, nz, dist, delta, ri, rj, inv_rsum, meff;
+  T vx, vy, vz, wix, wiy, wiz, wjx, wjy, wjz;
+  T ux, uy, uz;
+  T fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, fn;
+};
+
 /// Empty per-contact state for laws without history.
 struct no_history {
   friend constexpr bool operator==(no_history, no_history) noexcept { return true; }
@@ -62,6 +75,21 @@ concept contact_law = requires(const C& law, const contact_geometry<typename C::
     law.max_frequency(typename C::scalar_type{}, typename C::scalar_type{})
     } -> std::convertible_to<typename C::scalar_type>;
 };
+
+/// A contact law the force loop can evaluate in vectorised batches: it provides
+/// `evaluate_lane(contact_lane<T>&, T dt) const` (scalar code without branches on the contact
+/// state, inlined into a loop over lanes), and its history is a 3-vector or nothing. Its
+/// evaluate() must be the same computation (detail::evaluate_one does that). Other laws are
+/// evaluated one contact at a time.
+template <class C>
+concept lane_contact_law =
+    contact_law<C> &&
+    (std::same_as<typename C::history_type, vec3<typename C::scalar_type>> ||
+     std::same_as<typename C::history_type, no_history>) &&
+    requires(const C& law, contact_lane<typename C::scalar_type>& c,
+             typename C::scalar_type dt) {
+      { law.evaluate_lane(c, dt) } -> std::same_as<void>;
+    };
 
 /// Lever arms of the tangential force (THEORY.md section 2).
 enum class lever_arm {
@@ -84,47 +112,101 @@ GDEM_ALWAYS_INLINE constexpr void lever_arms(const contact_geometry<T>& g, lever
 }
 
 /// The Cundall–Strack tangential spring shared by hooke and hertz_mindlin (THEORY.md section 2),
-/// written out in scalars: Eigen's partial packets for 3-vectors cost about twice the
-/// instructions here, and this runs once per contact per step.
+/// on one lane, in scalars:
 ///   v_t = v_ij - (v_ij . n) n - (l_i w_i + l_j w_j) x n;  u += v_t dt;  u -= (u . n) n;
 ///   f_t = -kt u - damp_t v_t;  if |f_t| > cap: f_t <- cap f_t/|f_t|, u = -(f_t + damp_t v_t)/kt
-/// (`inv_kt` = 1/kt, or 0 when kt = 0, which then leaves u = 0 when sliding).
-/// On return ft holds f_t and nxft = n x f_t.
+/// (`inv_kt` = 1/kt, or 0 when kt = 0, which then leaves u = 0 when sliding). The sliding test is
+/// written as selects, which the compiler turns into blends in a batch loop (with
+/// -fno-trapping-math, which gdem::gdem sets; see docs/performance.md) and into a branch here. Writes the history, the total
+/// force on i (F_n n + f_t, with c.fn already set) and the torques -l n x f_t.
 template <scalar T>
-GDEM_ALWAYS_INLINE void cundall_strack(const contact_geometry<T>& g, T vn, T li, T lj,
-                                       vec3<T>& u, T dt, T kt, T inv_kt, T damp_t, T cap,
-                                       T (&ft)[3], T (&nxft)[3]) noexcept {
-  const T nx = g.n[0], ny = g.n[1], nz = g.n[2];
-  const T wx = li * g.wi[0] + lj * g.wj[0], wy = li * g.wi[1] + lj * g.wj[1],
-          wz = li * g.wi[2] + lj * g.wj[2];
-  const T vtx = g.vij[0] - vn * nx - (wy * nz - wz * ny);
-  const T vty = g.vij[1] - vn * ny - (wz * nx - wx * nz);
-  const T vtz = g.vij[2] - vn * nz - (wx * ny - wy * nx);
-  T ux = u[0] + vtx * dt, uy = u[1] + vty * dt, uz = u[2] + vtz * dt;
+GDEM_ALWAYS_INLINE void cundall_strack(contact_lane<T>& c, T vn, T li, T lj, T dt, T kt,
+                                       T inv_kt, T damp_t, T cap) noexcept {
+  const T nx = c.nx, ny = c.ny, nz = c.nz;
+  const T wx = li * c.wix + lj * c.wjx, wy = li * c.wiy + lj * c.wjy,
+          wz = li * c.wiz + lj * c.wjz;
+  const T vtx = c.vx - vn * nx - (wy * nz - wz * ny);
+  const T vty = c.vy - vn * ny - (wz * nx - wx * nz);
+  const T vtz = c.vz - vn * nz - (wx * ny - wy * nx);
+  T ux = c.ux + vtx * dt, uy = c.uy + vty * dt, uz = c.uz + vtz * dt;
   const T un = ux * nx + uy * ny + uz * nz;
   ux -= un * nx;
   uy -= un * ny;
   uz -= un * nz;
   T fx = -kt * ux - damp_t * vtx, fy = -kt * uy - damp_t * vty, fz = -kt * uz - damp_t * vtz;
   const T ft2 = fx * fx + fy * fy + fz * fz;
-  if (ft2 > cap * cap) { // sliding (ft2 > 0 here)
-    const T scale = cap / std::sqrt(ft2);
-    fx *= scale;
-    fy *= scale;
-    fz *= scale;
-    ux = -(fx + damp_t * vtx) * inv_kt;
-    uy = -(fy + damp_t * vty) * inv_kt;
-    uz = -(fz + damp_t * vtz) * inv_kt;
+  const bool sliding = ft2 > cap * cap; // then ft2 > 0 (+ the smallest normal keeps lanes that
+                                        // are not sliding free of 0/0 when computed anyway)
+  const T scale = sliding ? cap / std::sqrt(ft2 + std::numeric_limits<T>::min()) : T(1);
+  fx *= scale;
+  fy *= scale;
+  fz *= scale;
+  c.ux = sliding ? -(fx + damp_t * vtx) * inv_kt : ux;
+  c.uy = sliding ? -(fy + damp_t * vty) * inv_kt : uy;
+  c.uz = sliding ? -(fz + damp_t * vtz) * inv_kt : uz;
+  const T tx = ny * fz - nz * fy, ty = nz * fx - nx * fz, tz = nx * fy - ny * fx; // n x f_t
+  c.fx = c.fn * nx + fx;
+  c.fy = c.fn * ny + fy;
+  c.fz = c.fn * nz + fz;
+  c.tix = -li * tx;
+  c.tiy = -li * ty;
+  c.tiz = -li * tz;
+  c.tjx = -lj * tx;
+  c.tjy = -lj * ty;
+  c.tjz = -lj * tz;
+}
+
+/// Lever arms on a lane (THEORY.md section 2).
+template <scalar T>
+GDEM_ALWAYS_INLINE void lever_arms(const contact_lane<T>& c, lever_arm mode, T& li,
+                                   T& lj) noexcept {
+  const T s = mode == lever_arm::proportional ? c.dist * c.inv_rsum : T(1);
+  li = c.ri * s;
+  lj = c.rj * s;
+}
+
+/// A lane from a geometry and a 3-vector history (or none), for the one-contact evaluate().
+template <scalar T, class H>
+GDEM_ALWAYS_INLINE contact_lane<T> make_lane(const contact_geometry<T>& g, const H& u) noexcept {
+  contact_lane<T> c{};
+  c.nx = g.n[0];
+  c.ny = g.n[1];
+  c.nz = g.n[2];
+  c.dist = g.dist;
+  c.delta = g.delta;
+  c.ri = g.ri;
+  c.rj = g.rj;
+  c.inv_rsum = g.inv_rsum;
+  c.meff = g.meff;
+  c.vx = g.vij[0];
+  c.vy = g.vij[1];
+  c.vz = g.vij[2];
+  c.wix = g.wi[0];
+  c.wiy = g.wi[1];
+  c.wiz = g.wi[2];
+  c.wjx = g.wj[0];
+  c.wjy = g.wj[1];
+  c.wjz = g.wj[2];
+  if constexpr (std::same_as<H, vec3<T>>) {
+    c.ux = u[0];
+    c.uy = u[1];
+    c.uz = u[2];
   }
-  u[0] = ux;
-  u[1] = uy;
-  u[2] = uz;
-  ft[0] = fx;
-  ft[1] = fy;
-  ft[2] = fz;
-  nxft[0] = ny * fz - nz * fy;
-  nxft[1] = nz * fx - nx * fz;
-  nxft[2] = nx * fy - ny * fx;
+  return c;
+}
+
+/// evaluate() of a lane law: one lane, the history written back.
+template <class Law, class H>
+GDEM_ALWAYS_INLINE contact_result<typename Law::scalar_type>
+evaluate_one(const Law& law, const contact_geometry<typename Law::scalar_type>& g, H& u,
+             typename Law::scalar_type dt) noexcept {
+  using T = typename Law::scalar_type;
+  contact_lane<T> c = make_lane(g, u);
+  law.evaluate_lane(c, dt);
+  if constexpr (std::same_as<H, vec3<T>>)
+    u = vec3<T>(c.ux, c.uy, c.uz);
+  return {vec3<T>(c.fx, c.fy, c.fz), vec3<T>(c.tix, c.tiy, c.tiz), vec3<T>(c.tjx, c.tjy, c.tjz),
+          c.fn};
 }
 
 } // namespace detail

@@ -32,10 +32,17 @@ struct frictionless {
   }
   [[nodiscard]] const params& parameters() const noexcept { return p_; }
 
-  GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type&,
-                                                T) const noexcept {
-    const T fn = p_.kn * g.delta - p_.gamma_n * g.meff * g.vij.dot(g.n);
-    return {fn * g.n, vec3<T>::Zero(), vec3<T>::Zero(), fn};
+  GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& h,
+                                                T dt) const noexcept {
+    return detail::evaluate_one(*this, g, h, dt);
+  }
+  /// The model above on one lane (the force loop's vectorised path; see lane_contact_law).
+  GDEM_ALWAYS_INLINE void evaluate_lane(contact_lane<T>& c, T) const noexcept {
+    c.fn = p_.kn * c.delta - p_.gamma_n * c.meff * (c.vx * c.nx + c.vy * c.ny + c.vz * c.nz);
+    c.fx = c.fn * c.nx;
+    c.fy = c.fn * c.ny;
+    c.fz = c.fn * c.nz;
+    c.tix = c.tiy = c.tiz = c.tjx = c.tjy = c.tjz = T(0);
   }
   [[nodiscard]] T energy(const contact_geometry<T>& g, const history_type&) const noexcept {
     return T(0.5) * p_.kn * g.delta * g.delta;

@@ -49,19 +49,20 @@ struct hertz_mindlin {
 
   GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u,
                                                 T dt) const noexcept {
-    const T poly = std::sqrt(g.delta * g.ri * g.rj * g.inv_rsum);
-    const T vn = g.vij.dot(g.n);
-    const T fn = poly * (p_.kn * g.delta - p_.gamma_n * g.meff * vn);
+    return detail::evaluate_one(*this, g, u, dt);
+  }
+
+  /// The model above on one lane (the force loop's vectorised path; see lane_contact_law).
+  GDEM_ALWAYS_INLINE void evaluate_lane(contact_lane<T>& c, T dt) const noexcept {
+    const T poly = std::sqrt(c.delta * c.ri * c.rj * c.inv_rsum);
+    const T vn = c.vx * c.nx + c.vy * c.ny + c.vz * c.nz;
+    c.fn = poly * (p_.kn * c.delta - p_.gamma_n * c.meff * vn);
     T li, lj;
-    detail::lever_arms(g, p_.lever, li, lj);
+    detail::lever_arms(c, p_.lever, li, lj);
     const T kt = poly * p_.kt;
-    T ft[3], nxft[3];
-    detail::cundall_strack(g, vn, li, lj, u, dt, kt, kt > T(0) ? T(1) / kt : T(0),
-                           poly * p_.gamma_t * g.meff, p_.mu_s * std::abs(fn), ft, nxft);
-    return {{fn * g.n[0] + ft[0], fn * g.n[1] + ft[1], fn * g.n[2] + ft[2]},
-            {-li * nxft[0], -li * nxft[1], -li * nxft[2]},
-            {-lj * nxft[0], -lj * nxft[1], -lj * nxft[2]},
-            fn};
+    const T inv_kt = p_.kt > T(0) ? T(1) / kt : T(0);
+    detail::cundall_strack(c, vn, li, lj, dt, kt, inv_kt, poly * p_.gamma_t * c.meff,
+                           p_.mu_s * std::abs(c.fn));
   }
 
   /// Elastic energy: (2/5) kn sqrt(R_eff) delta^(5/2) + (1/2) kt sqrt(delta R_eff) |u_t|^2.

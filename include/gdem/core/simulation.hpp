@@ -502,16 +502,20 @@ private:
     mat3<T> virial = mat3<T>::Zero();
     std::size_t touching = 0, bearing = 0;
   };
-  /// A touching pair found by the first kernel pass (see accumulate).
-  struct buffered_contact {
-    T rx, ry, rz, d2;
-    typename Law::history_type u;
-    std::uint32_t k;
+  /// Scratch of one kernel batch (see accumulate): structure of arrays, one lane per contact.
+  static constexpr std::size_t batch_size = 64;
+  struct kernel_batch {
+    static constexpr std::size_t B = batch_size;
+    alignas(64) T rx[B], ry[B], rz[B], d2[B], ri[B], rj[B], mi[B], mj[B];
+    alignas(64) T vx[B], vy[B], vz[B], wix[B], wiy[B], wiz[B], wjx[B], wjy[B], wjz[B];
+    alignas(64) T ux[B], uy[B], uz[B];
+    alignas(64) T fx[B], fy[B], fz[B], tix[B], tiy[B], tiz[B], tjx[B], tjy[B], tjz[B], fn[B];
+    std::uint32_t k[B];
+    typename Law::history_type h[B];
   };
-  static constexpr std::size_t block = 256; ///< pairs per kernel block (buffer stays in L1)
   struct force_buffer {
     typename particles<T>::vec_array f, torque;
-    std::vector<buffered_contact> contacts;
+    std::vector<kernel_batch> contacts;
   };
 
   int threads_for(std::size_t pairs) const noexcept {
@@ -611,16 +615,19 @@ private:
 
   /// The force kernel over the rows [r0, r1) of the pair list (grouped by first index, `row_`):
   /// forces and torques into f/tq (zeroed first when `zero`), contact virial and counts into tot.
-  /// The list is processed in blocks of `block` pairs, each in two passes:
-  ///   1. distances for every pair (packed (s, R) mirror); a touching pair is appended to a small
-  ///      contact buffer (with its branch vector and history), written unconditionally and kept
-  ///      by advancing the count, and every history slot is reset — no data-dependent branch;
-  ///   2. the contact law for the buffered contacts, with no branch on the contact state, so that
-  ///      the long sqrt/division chains of successive contacts overlap; histories written back.
+  /// The list is consumed in batches of up to `batch_size` touching pairs, each in four passes:
+  ///   1. distances of the next pairs (packed (s, R) mirror) until the batch is full: a touching
+  ///      pair is appended (written unconditionally, kept by advancing the count) with its
+  ///      branch vector and history, and every history slot is reset — no data-dependent branch;
+  ///   2. gather the particles' radii, masses, velocities and spins into the batch (SoA);
+  ///   3. geometry and contact law lane by lane: for a lane_contact_law a branch-free loop the
+  ///      compiler vectorises across contacts (with -fno-math-errno, which gdem::gdem sets, for
+  ///      its square roots); otherwise law.evaluate() per contact;
+  ///   4. scatter forces and torques, write histories back, sum the virial.
   /// Reduced coordinates are wrapped into [0,1), so a reduced difference lies in (-1, 1) and its
   /// minimum image is d - round_small(d).
   void accumulate(std::size_t r0, std::size_t r1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
-                  pair_totals& tot, std::vector<buffered_contact>& buf) {
+                  pair_totals& tot, std::vector<kernel_batch>& scratch) {
     const std::size_t n = p_.size();
     if (zero)
       for (std::size_t i = 0; i < n; ++i) {
@@ -635,77 +642,149 @@ private:
     const kinematics* kv = kin_.data();
     const index_pair* pr = pairs_.data();
     const mat3<T> l = ens_.velocity_gradient();
-    const bool affine = !l.isZero(T(0));
     const T l00 = l(0, 0), l01 = l(0, 1), l02 = l(0, 2), l10 = l(1, 0), l11 = l(1, 1),
             l12 = l(1, 2), l20 = l(2, 0), l21 = l(2, 1), l22 = l(2, 2);
     T w00 = 0, w01 = 0, w02 = 0, w10 = 0, w11 = 0, w12 = 0, w20 = 0, w21 = 0, w22 = 0;
     std::size_t bearing = 0, touching = 0;
-    buf.resize(block + 1);
-    buffered_contact* cb = buf.data();
+    if (scratch.empty())
+      scratch.resize(1);
+    kernel_batch& s = scratch[0];
+    constexpr bool lanes = lane_contact_law<Law>;
+    constexpr bool vec_history = std::same_as<typename Law::history_type, vec3<T>>;
+    std::size_t k = row_[r0];
     const std::size_t k_end = row_[r1];
-    for (std::size_t k0 = row_[r0]; k0 < k_end; k0 += block) {
-      const std::size_t k1 = std::min(k_end, k0 + block);
-      // Pass 1: distances; touching pairs to the buffer.
+    while (k < k_end) {
+      // 1. Distances; touching pairs to the batch.
       std::size_t m = 0;
-      for (std::size_t k = k0; k < k1; ++k) {
+      for (; k < k_end && m < batch_size; ++k) {
         const packed& a = sr[pr[k].i];
         const packed& b = sr[pr[k].j];
         T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
         dx -= detail::round_small(dx);
         dy -= detail::round_small(dy);
         dz -= detail::round_small(dz);
-        buffered_contact& e = cb[m];
-        e.rz = h22 * dz;
-        e.ry = h11 * dy + h12 * dz;
-        e.rx = h00 * dx + h01 * dy + h02 * dz;
-        e.d2 = e.rx * e.rx + e.ry * e.ry + e.rz * e.rz;
-        e.k = static_cast<std::uint32_t>(k);
+        const T rz = h22 * dz, ry = h11 * dy + h12 * dz, rx = h00 * dx + h01 * dy + h02 * dz;
+        const T d2 = rx * rx + ry * ry + rz * rz;
+        s.rx[m] = rx;
+        s.ry[m] = ry;
+        s.rz[m] = rz;
+        s.d2[m] = d2;
+        s.k[m] = static_cast<std::uint32_t>(k);
         if constexpr (Law::has_history) {
-          e.u = hist[k];
+          s.h[m] = hist[k];
           hist[k] = contact_history<Law>::zero();
         }
         const T rsum = a.r + b.r;
-        m += e.d2 < rsum * rsum ? 1 : 0;
+        m += d2 < rsum * rsum ? 1 : 0;
       }
       touching += m;
-      // Pass 2: the contact law on the touching pairs.
+      // 2. Gather.
       for (std::size_t q = 0; q < m; ++q) {
-        buffered_contact& e = cb[q];
-        const std::uint32_t i = pr[e.k].i, j = pr[e.k].j;
-        const kinematics& ki = kv[i];
-        const kinematics& kj = kv[j];
-        const T rx = e.rx, ry = e.ry, rz = e.rz;
-        const T dist = std::sqrt(e.d2);
-        contact_geometry<T> g;
-        g.ri = sr[i].r;
-        g.rj = sr[j].r;
-        // One division for 1/|r|, 1/(R_i + R_j) and 1/(m_i + m_j).
-        const T rsum = g.ri + g.rj, msum = ki.m + kj.m;
+        const index_pair p = pr[s.k[q]];
+        const kinematics& ki = kv[p.i];
+        const kinematics& kj = kv[p.j];
+        s.ri[q] = sr[p.i].r;
+        s.rj[q] = sr[p.j].r;
+        s.mi[q] = ki.m;
+        s.mj[q] = kj.m;
+        s.vx[q] = ki.vx - kj.vx;
+        s.vy[q] = ki.vy - kj.vy;
+        s.vz[q] = ki.vz - kj.vz;
+        if constexpr (Law::needs_spin) {
+          s.wix[q] = ki.wx;
+          s.wiy[q] = ki.wy;
+          s.wiz[q] = ki.wz;
+          s.wjx[q] = kj.wx;
+          s.wjy[q] = kj.wy;
+          s.wjz[q] = kj.wz;
+        }
+        if constexpr (lanes && vec_history) {
+          s.ux[q] = s.h[q][0];
+          s.uy[q] = s.h[q][1];
+          s.uz[q] = s.h[q][2];
+        }
+      }
+      // 3. Geometry and law (THEORY.md section 2); one division gives 1/|r|, 1/(R_i + R_j) and
+      // 1/(m_i + m_j); v_ij gets the affine term L r_ij (zero for a fixed cell).
+      for (std::size_t q = 0; q < m; ++q) {
+        contact_lane<T> c{};
+        const T rx = s.rx[q], ry = s.ry[q], rz = s.rz[q];
+        const T dist = std::sqrt(s.d2[q]);
+        const T rsum = s.ri[q] + s.rj[q], msum = s.mi[q] + s.mj[q];
         const T qd = T(1) / (dist * rsum * msum);
         const T inv = rsum * msum * qd;
-        g.n = vec3<T>(rx * inv, ry * inv, rz * inv);
-        g.dist = dist;
-        g.delta = rsum - dist;
-        g.inv_rsum = dist * msum * qd;
-        g.meff = ki.m * kj.m * (dist * rsum * qd);
-        T vx = ki.vx - kj.vx, vy = ki.vy - kj.vy, vz = ki.vz - kj.vz;
-        if (affine) {
-          vx += l00 * rx + l01 * ry + l02 * rz;
-          vy += l10 * rx + l11 * ry + l12 * rz;
-          vz += l20 * rx + l21 * ry + l22 * rz;
-        }
-        g.vij = vec3<T>(vx, vy, vz);
+        c.nx = rx * inv;
+        c.ny = ry * inv;
+        c.nz = rz * inv;
+        c.dist = dist;
+        c.delta = rsum - dist;
+        c.ri = s.ri[q];
+        c.rj = s.rj[q];
+        c.inv_rsum = dist * msum * qd;
+        c.meff = s.mi[q] * s.mj[q] * (dist * rsum * qd);
+        c.vx = s.vx[q] + (l00 * rx + l01 * ry + l02 * rz);
+        c.vy = s.vy[q] + (l10 * rx + l11 * ry + l12 * rz);
+        c.vz = s.vz[q] + (l20 * rx + l21 * ry + l22 * rz);
         if constexpr (Law::needs_spin) {
-          g.wi = vec3<T>(ki.wx, ki.wy, ki.wz);
-          g.wj = vec3<T>(kj.wx, kj.wy, kj.wz);
-        } else {
-          g.wi.setZero();
-          g.wj.setZero();
+          c.wix = s.wix[q];
+          c.wiy = s.wiy[q];
+          c.wiz = s.wiz[q];
+          c.wjx = s.wjx[q];
+          c.wjy = s.wjy[q];
+          c.wjz = s.wjz[q];
         }
-        const contact_result<T> c = law_.evaluate(g, e.u, history_dt);
-        if constexpr (Law::has_history)
-          hist[e.k] = e.u;
-        const T fx = c.force_i[0], fy = c.force_i[1], fz = c.force_i[2];
+        if constexpr (lanes) {
+          if constexpr (vec_history) {
+            c.ux = s.ux[q];
+            c.uy = s.uy[q];
+            c.uz = s.uz[q];
+          }
+          law_.evaluate_lane(c, history_dt);
+          if constexpr (vec_history) {
+            s.ux[q] = c.ux;
+            s.uy[q] = c.uy;
+            s.uz[q] = c.uz;
+          }
+        } else {
+          contact_geometry<T> g;
+          g.n = vec3<T>(c.nx, c.ny, c.nz);
+          g.dist = c.dist;
+          g.delta = c.delta;
+          g.ri = c.ri;
+          g.rj = c.rj;
+          g.inv_rsum = c.inv_rsum;
+          g.meff = c.meff;
+          g.vij = vec3<T>(c.vx, c.vy, c.vz);
+          g.wi = vec3<T>(c.wix, c.wiy, c.wiz);
+          g.wj = vec3<T>(c.wjx, c.wjy, c.wjz);
+          const contact_result<T> res = law_.evaluate(g, s.h[q], history_dt);
+          c.fx = res.force_i[0];
+          c.fy = res.force_i[1];
+          c.fz = res.force_i[2];
+          c.tix = res.torque_i[0];
+          c.tiy = res.torque_i[1];
+          c.tiz = res.torque_i[2];
+          c.tjx = res.torque_j[0];
+          c.tjy = res.torque_j[1];
+          c.tjz = res.torque_j[2];
+          c.fn = res.normal_force;
+        }
+        s.fx[q] = c.fx;
+        s.fy[q] = c.fy;
+        s.fz[q] = c.fz;
+        s.tix[q] = c.tix;
+        s.tiy[q] = c.tiy;
+        s.tiz[q] = c.tiz;
+        s.tjx[q] = c.tjx;
+        s.tjy[q] = c.tjy;
+        s.tjz[q] = c.tjz;
+        s.fn[q] = c.fn;
+      }
+      // 4. Scatter.
+      for (std::size_t q = 0; q < m; ++q) {
+        const std::uint32_t kk = s.k[q];
+        const std::uint32_t i = pr[kk].i, j = pr[kk].j;
+        const T fx = s.fx[q], fy = s.fy[q], fz = s.fz[q];
         T* fi = f[i].data();
         T* fj = f[j].data();
         fi[0] += fx;
@@ -717,13 +796,20 @@ private:
         if constexpr (Law::needs_spin) {
           T* ti = tq[i].data();
           T* tj = tq[j].data();
-          ti[0] += c.torque_i[0];
-          ti[1] += c.torque_i[1];
-          ti[2] += c.torque_i[2];
-          tj[0] += c.torque_j[0];
-          tj[1] += c.torque_j[1];
-          tj[2] += c.torque_j[2];
+          ti[0] += s.tix[q];
+          ti[1] += s.tiy[q];
+          ti[2] += s.tiz[q];
+          tj[0] += s.tjx[q];
+          tj[1] += s.tjy[q];
+          tj[2] += s.tjz[q];
         }
+        if constexpr (Law::has_history) {
+          if constexpr (lanes && vec_history)
+            hist[kk] = vec3<T>(s.ux[q], s.uy[q], s.uz[q]);
+          else
+            hist[kk] = s.h[q];
+        }
+        const T rx = s.rx[q], ry = s.ry[q], rz = s.rz[q];
         w00 += rx * fx;
         w01 += rx * fy;
         w02 += rx * fz;
@@ -733,7 +819,7 @@ private:
         w20 += rz * fx;
         w21 += rz * fy;
         w22 += rz * fz;
-        bearing += c.normal_force > T(0) ? 1 : 0;
+        bearing += s.fn[q] > T(0) ? 1 : 0;
       }
     }
     mat3<T> virial;
@@ -836,7 +922,7 @@ private:
   bool rebuilt_ = false;
   std::size_t builds_since_sort_ = 0;
   std::vector<force_buffer> buffers_;
-  std::vector<buffered_contact> contact_buffer_;
+  std::vector<kernel_batch> contact_buffer_;
   std::vector<packed> sr_;
   std::vector<kinematics> kin_;
   std::vector<std::size_t> row_, fill_;
