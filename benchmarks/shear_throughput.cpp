@@ -44,7 +44,7 @@ struct options {
   unsigned threads = 1;
   std::size_t sort_every = 8;
   std::string ensemble = "constant_volume";
-  std::string neighbour = "verlet_list";
+  std::string neighbour = "nested_verlet_list";
   T inner_skin = 0.02;
   unsigned replicate = 1;
   std::uint64_t segments = 1;

@@ -16,7 +16,8 @@
 #
 # Environment: NLIST, REPS, ATOMSTEPS, WORK (scratch dir, default /tmp/gdem_vs_lammps; prepared
 # states are kept there and reused), RESULTS (default $WORK/vs_lammps_results.txt),
-# LAMMPS_ANCHORS (default <repo>/../shared/anchors/lammps),
+# LAMMPS_ANCHORS (default <repo>/../shared/anchors/lammps), GDEM_ARGS (extra shear_throughput
+# options, e.g. "--neighbour verlet_list" for the single-level list),
 # GDEM_BIN (default <repo>/build/perf/benchmarks/shear_throughput), LMP (default lmp).
 # Build gdem first:
 #   cmake -S . -B build/perf -DCMAKE_BUILD_TYPE=Release -DGDEM_BUILD_BENCHMARKS=ON \
@@ -41,6 +42,7 @@ PHI=0.58
 MU=0.3
 ERATE=8.68e-4
 SKIN=${SKIN:-0.2}  # Verlet skin on both sides (env override)
+GDEM_ARGS=${GDEM_ARGS:-} # extra shear_throughput options, e.g. "--neighbour verlet_list"
 PREPSTEPS=78000 # shear steps of the preparation: strain 3 at erate, dt
 SEED=4242
 
@@ -91,7 +93,7 @@ gdem_parse() {
 {
   echo "# vs_lammps.sh $(date -u +%FT%TZ) host: $(env -u OMP_NUM_THREADS nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
   echo "# LAMMPS: $("$LMP" -h | sed -n 2p | sed 's/^ *//') (1 rank, newton off, OMP_NUM_THREADS=1)"
-  echo "# gdem: $GDEM_BIN ($(git -C "$ROOT" rev-parse --short HEAD)$(git -C "$ROOT" diff --quiet HEAD -- include benchmarks || echo '+local changes'))"
+  echo "# gdem: $GDEM_BIN $GDEM_ARGS ($(git -C "$ROOT" rev-parse --short HEAD)$(git -C "$ROOT" diff --quiet HEAD -- include benchmarks || echo '+local changes'))"
   echo "# phi=$PHI mu_s=$MU erate=$ERATE skin=$SKIN ATOMSTEPS=$ATOMSTEPS REPS=$REPS; load at start: $(cut -d' ' -f1-3 /proc/loadavg)"
   echo "# lammps columns: atom-steps/s loop_s steps neigh_builds dangerous Pair% Neigh% Comm% Modify% Z CPU%"
   echo "# gdem   columns: atom-steps/s loop_s steps rebuilds forces% neigh% integ% ensemble+stress% Z CPU%"
@@ -123,7 +125,7 @@ for N in $NLIST; do
     }
     run_gdem() {
       "$GDEM_BIN" --particles "$N" --steps "$NSTEPS" --phi $PHI --erate $ERATE --mu $MU \
-        --skin $SKIN --state "$GSTATE" > gdem_N${N}_r$rep.out
+        --skin $SKIN --state "$GSTATE" $GDEM_ARGS > gdem_N${N}_r$rep.out
     }
     if [ $((rep % 2)) -eq 1 ]; then run_lammps; run_gdem; else run_gdem; run_lammps; fi
     L=$(lammps_parse lammps_N${N}_r$rep.log)

@@ -162,17 +162,55 @@ public:
     }
     const mat3<T> hmid_inv =
         moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
-    // Kick, drift and wrap in one pass (a flip below re-maps and re-wraps).
+    // Kick, drift and wrap in one pass, which also refreshes the kernel's packed mirrors (a flip
+    // below re-maps and re-wraps, and the mirrors are then packed again).
+    const T s00 = scale(0, 0), s01 = scale(0, 1), s02 = scale(0, 2), s11 = scale(1, 1),
+            s12 = scale(1, 2), s22 = scale(2, 2);
+    const T g00 = dt * hmid_inv(0, 0), g01 = dt * hmid_inv(0, 1), g02 = dt * hmid_inv(0, 2),
+            g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
+    sr_.resize(p_.size());
+    kin_.resize(p_.size());
     for_particles([&](std::size_t i0, std::size_t i1) {
+      T* v = p_.v.data()->data();
+      T* w = p_.w.data()->data();
+      T* s = p_.s.data()->data();
+      const T* f = p_.f.data()->data();
+      const T* tq = p_.torque.data()->data();
       for (std::size_t i = i0; i < i1; ++i) {
-        if (moving)
-          p_.v[i] = upper_mul<T>(scale, p_.v[i]);
-        p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-        if constexpr (Law::needs_spin)
-          p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-        p_.s[i] = triclinic_cell<T>::wrap(p_.s[i] + dt * upper_mul<T>(hmid_inv, p_.v[i]));
+        T vx = v[3 * i], vy = v[3 * i + 1], vz = v[3 * i + 2];
+        if (moving) { // the thermostat-free scaling exp(-(L + ...) dt/2), upper triangular
+          vx = s00 * vx + s01 * vy + s02 * vz;
+          vy = s11 * vy + s12 * vz;
+          vz = s22 * vz;
+        }
+        const T hm = h * p_.inv_mass[i];
+        vx += hm * f[3 * i];
+        vy += hm * f[3 * i + 1];
+        vz += hm * f[3 * i + 2];
+        v[3 * i] = vx;
+        v[3 * i + 1] = vy;
+        v[3 * i + 2] = vz;
+        T wx = w[3 * i], wy = w[3 * i + 1], wz = w[3 * i + 2];
+        if constexpr (Law::needs_spin) {
+          const T hi = h * p_.inv_inertia[i];
+          wx += hi * tq[3 * i];
+          wy += hi * tq[3 * i + 1];
+          wz += hi * tq[3 * i + 2];
+          w[3 * i] = wx;
+          w[3 * i + 1] = wy;
+          w[3 * i + 2] = wz;
+        }
+        const vec3<T> sn = triclinic_cell<T>::wrap(
+            vec3<T>(s[3 * i] + (g00 * vx + g01 * vy + g02 * vz),
+                    s[3 * i + 1] + (g11 * vy + g12 * vz), s[3 * i + 2] + g22 * vz));
+        s[3 * i] = sn[0];
+        s[3 * i + 1] = sn[1];
+        s[3 * i + 2] = sn[2];
+        sr_[i] = {sn[0], sn[1], sn[2], p_.radius[i]};
+        kin_[i] = {vx, vy, vz, p_.mass[i], wx, wy, wz, T(0)};
       }
     });
+    mirrors_fresh_ = true;
     if (moving) {
       cell_.set_h(h_new);
       if (opt_.flips && cell_.needs_flip(opt_.flip_threshold))
@@ -180,12 +218,28 @@ public:
     }
     compute_forces();
     for_particles([&](std::size_t i0, std::size_t i1) {
+      T* v = p_.v.data()->data();
+      T* w = p_.w.data()->data();
+      const T* f = p_.f.data()->data();
+      const T* tq = p_.torque.data()->data();
       for (std::size_t i = i0; i < i1; ++i) {
-        p_.v[i] += (h * p_.inv_mass[i]) * p_.f[i];
-        if constexpr (Law::needs_spin)
-          p_.w[i] += (h * p_.inv_inertia[i]) * p_.torque[i];
-        if (moving)
-          p_.v[i] = upper_mul<T>(scale, p_.v[i]);
+        const T hm = h * p_.inv_mass[i];
+        T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
+          vz = v[3 * i + 2] + hm * f[3 * i + 2];
+        if (moving) {
+          vx = s00 * vx + s01 * vy + s02 * vz;
+          vy = s11 * vy + s12 * vz;
+          vz = s22 * vz;
+        }
+        v[3 * i] = vx;
+        v[3 * i + 1] = vy;
+        v[3 * i + 2] = vz;
+        if constexpr (Law::needs_spin) {
+          const T hi = h * p_.inv_inertia[i];
+          w[3 * i] += hi * tq[3 * i];
+          w[3 * i + 1] += hi * tq[3 * i + 1];
+          w[3 * i + 2] += hi * tq[3 * i + 2];
+        }
       }
     });
     {
@@ -211,6 +265,7 @@ public:
     for (auto& s : p_.s)
       s = triclinic_cell<T>::apply_flip_to_reduced(m_inv, s);
     force_rebuild_ = true;
+    mirrors_fresh_ = false;
     ++flips_;
     return true;
   }
@@ -232,6 +287,7 @@ public:
     for (auto& pr : pairs_)
       pr = {slot[pr.i], slot[pr.j]};
     force_rebuild_ = true;
+    mirrors_fresh_ = false;
   }
 
   /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
@@ -252,7 +308,9 @@ public:
     }
     const detail::scoped_timer t_forces(timer(&step_timings::forces));
     const std::size_t n = p_.size();
-    pack_positions();
+    if (!mirrors_fresh_)
+      pack_positions();
+    mirrors_fresh_ = false; // step() sets it after refreshing them in its drift pass
     const int nt = threads_for(pairs_.size());
     if (nt <= 1) {
       pair_totals tot;
@@ -927,6 +985,7 @@ private:
   std::vector<kinematics> kin_;
   std::vector<std::size_t> row_, fill_;
   bool saved_pending_ = false;
+  bool mirrors_fresh_ = false; ///< sr_/kin_ match the particles (set by step()'s drift pass)
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
   mutable mat3<T> sigma_ = mat3<T>::Zero();
