@@ -6,6 +6,7 @@
 #include <gdem/core/linalg.hpp>
 #include <gdem/neighbour/all_pairs.hpp>
 #include <gdem/neighbour/linked_cells.hpp>
+#include <gdem/neighbour/nested_verlet_list.hpp>
 #include <gdem/neighbour/verlet_list.hpp>
 
 #include <doctest/doctest.h>
@@ -15,6 +16,7 @@
 using namespace gdem_test;
 using gdem::all_pairs;
 using gdem::linked_cells;
+using gdem::nested_verlet_list;
 using gdem::verlet_list;
 
 namespace {
@@ -25,6 +27,8 @@ template <class S>
 S make_strategy() {
   if constexpr (std::same_as<S, verlet_list<double>>)
     return S(test_skin);
+  else if constexpr (std::same_as<S, nested_verlet_list<double>>)
+    return S(test_skin, 0.05);
   else
     return S{};
 }
@@ -78,7 +82,8 @@ std::set<id_pair> listed_pairs(S& strategy, const gdem::particles<double>& p,
 } // namespace
 
 TEST_CASE_TEMPLATE("every neighbour strategy finds exactly the all-pairs set within the cutoff", S,
-                   all_pairs<double>, linked_cells<double>, verlet_list<double>) {
+                   all_pairs<double>, linked_cells<double>, verlet_list<double>,
+                   nested_verlet_list<double>) {
   std::mt19937_64 g(2024);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   S strategy = make_strategy<S>();
@@ -94,7 +99,9 @@ TEST_CASE_TEMPLATE("every neighbour strategy finds exactly the all-pairs set wit
     const auto n = static_cast<std::size_t>(std::clamp(1.2 * cell.volume(), 20.0, 280.0));
     const double cutoff = (0.5 + (0.999 * (half_width - skin) - 0.5) * u(g));
     REQUIRE_NOTHROW(cell.check_cutoff(cutoff + skin));
-    const auto p = random_points(g, n);
+    auto p = random_points(g, n);
+    for (auto& r : p.radius)
+      r = 0.5 * cutoff; // touching <=> closer than the cutoff (the nested list uses the radii)
     const auto reference = brute_force_pairs(p, cell, cutoff);
     gdem::pair_vector list;
     const auto found = listed_pairs(strategy, p, cell, cutoff, true, list);
@@ -150,7 +157,8 @@ TEST_CASE("linked cells and Verlet lists also agree in cells just inside the wid
   }
 }
 
-TEST_CASE("Verlet list never misses a contact while particles move and the cell deforms") {
+TEST_CASE_TEMPLATE("Verlet lists never miss a contact while particles move and the cell deforms", S,
+                   verlet_list<double>, nested_verlet_list<double>) {
   // Random peculiar motion (a spread of speeds) plus a continuous deformation of the cell with
   // shear, dilation and compression (H <- exp(L dt) H), flipped whenever a tilt passes 0.6 of its
   // length (list rebuilt on flips). Every step the list, filtered by the true cutoff, must equal
@@ -163,6 +171,8 @@ TEST_CASE("Verlet list never misses a contact while particles move and the cell 
   h0(0, 1) = 2.8;
   gdem::triclinic_cell<double> cell(h0);
   auto p = random_points(g, 200);
+  for (auto& r : p.radius)
+    r = 0.5 * cutoff;
   std::vector<vec3> v(p.size());
   for (auto& vi : v)
     vi = 0.1 * vec3(gauss(g), gauss(g), gauss(g));
@@ -173,7 +183,7 @@ TEST_CASE("Verlet list never misses a contact while particles move and the cell 
   l(0, 0) = 0.05;
   l(2, 2) = -0.04;
   const mat3 step_h = gdem::expm<double>(l * dt);
-  verlet_list<double> vl(skin);
+  S vl = make_strategy<S>(); // skin 0.3 (and an inner skin 0.05)
   all_pairs<double> ap;
   std::size_t flips = 0, steps = 300, missing = 0, pairs_checked = 0;
   bool force = true;
@@ -272,4 +282,64 @@ TEST_CASE("Verlet rebuild criterion: displacement and strain budgets") {
     CHECK(vl.update(p, cell, cutoff, true, list));
     CHECK(vl.rebuild_count() == 2);
   }
+}
+
+TEST_CASE("nested Verlet list: every touching pair of a polydisperse packing, steps and refilters") {
+  // Radii in [0.4, 0.6] and the simulation's cutoff (twice the largest radius): the inner list
+  // keeps pairs closer than R_i + R_j + inner_skin, so the check is on touching pairs, every step,
+  // while particles move and the cell shears; the inner list is refiltered far more often than
+  // the outer one is rebuilt, and much shorter than it.
+  std::mt19937_64 g(77);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double skin = 0.3, inner = 0.04, dt = 0.05;
+  gdem::triclinic_cell<double> cell(7.0, 7.5, 7.2);
+  auto p = random_points(g, 420);
+  for (auto& r : p.radius)
+    r = 0.4 + 0.2 * u(g);
+  const double cutoff = 2.0 * p.max_radius();
+  std::vector<vec3> v(p.size());
+  for (auto& vi : v)
+    vi = 0.05 * vec3(gauss(g), gauss(g), gauss(g));
+  nested_verlet_list<double> nl(skin, inner);
+  gdem::pair_vector list;
+  std::size_t missing = 0, checked = 0, inner_sum = 0, outer_sum = 0;
+  const std::size_t steps = 400;
+  for (std::size_t k = 0; k < steps; ++k) {
+    nl.update(p, cell, cutoff, k == 0, list);
+    std::set<id_pair> found, reference;
+    for (const auto& [i, j] : list)
+      found.insert(std::minmax(p.id[i], p.id[j]));
+    CHECK(found.size() == list.size()); // a half list
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t j = i + 1; j < p.size(); ++j)
+        if (cell.min_image(p.s[i], p.s[j]).norm() < p.radius[i] + p.radius[j])
+          reference.insert(std::minmax(p.id[i], p.id[j]));
+    for (const auto& pr : reference)
+      missing += found.count(pr) ? 0 : 1;
+    checked += reference.size();
+    inner_sum += list.size();
+    outer_sum += nl.outer_pairs().size();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
+    mat3 h = cell.h();
+    h(0, 1) += 0.002 * h(1, 1); // simple shear, below the flip threshold over the run
+    cell.set_h(h);
+  }
+  INFO("touching pairs checked ", checked, ", inner refilters ", nl.inner_rebuild_count(),
+       ", outer builds ", nl.rebuild_count());
+  CHECK(missing == 0);
+  CHECK(checked > 40000);
+  CHECK(nl.inner_rebuild_count() > 3 * nl.rebuild_count());
+  CHECK(nl.rebuild_count() >= 2);
+  CHECK(2 * inner_sum < outer_sum); // the inner list is the short one
+}
+
+TEST_CASE("nested Verlet list rejects an inner skin outside [0, skin]") {
+  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(0.2, 0.3), doctest::Contains("neighbour.inner_skin"),
+                       gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(0.2, -0.01), doctest::Contains("neighbour.inner_skin"),
+                       gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(-0.1, 0.0), doctest::Contains("neighbour.skin"),
+                       gdem::parameter_error);
 }

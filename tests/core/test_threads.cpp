@@ -1,9 +1,14 @@
-// Threads (step_options::threads): deterministic for a given thread count, and equal to the
-// single-threaded result up to round-off (the force sums are only re-associated).
+// The force loop's execution strategies: threads (step_options::threads) are deterministic for a
+// given thread count and equal the serial result up to round-off; the vectorised batch path of
+// lane laws equals the per-contact path; the nested Verlet list gives the physics of the plain one;
+// spatial sorting keeps ids, histories and the physics.
 #include "support.hpp"
 
+#include <gdem/contact/frictionless.hpp>
+#include <gdem/contact/hertz_mindlin.hpp>
 #include <gdem/contact/hooke.hpp>
 #include <gdem/ensemble/constant_volume.hpp>
+#include <gdem/neighbour/nested_verlet_list.hpp>
 #include <gdem/neighbour/verlet_list.hpp>
 
 #include <doctest/doctest.h>
@@ -62,4 +67,95 @@ TEST_CASE("spatial sorting keeps ids, histories and the physics") {
   CHECK(dmax < 1e-9);
   CHECK((a.stress() - b.stress()).norm() < 1e-8 * a.stress().norm());
   CHECK(a.contact_count() == b.contact_count());
+}
+
+namespace {
+
+/// A lane law with its lanes hidden: the force loop must take the per-contact path.
+template <class Law>
+struct per_contact : Law {
+  using Law::Law;
+  struct hidden {};
+  void evaluate_lane(hidden) const; // hides Law::evaluate_lane (never called, never defined)
+};
+static_assert(gdem::lane_contact_law<gdem::hooke<double>>);
+static_assert(gdem::lane_contact_law<gdem::hertz_mindlin<double>>);
+static_assert(gdem::lane_contact_law<gdem::frictionless<double>>);
+static_assert(!gdem::lane_contact_law<per_contact<gdem::hooke<double>>>);
+
+template <class Law>
+Law friction_law() {
+  const auto cal = gdem::calibrate_hooke<double>(0.3);
+  typename Law::params prm;
+  prm.kn = cal.kn;
+  prm.gamma_n = cal.gamma_n;
+  if constexpr (requires { prm.mu_s; }) {
+    prm.kt = cal.kt;
+    prm.gamma_t = cal.gamma_t;
+    prm.mu_s = cal.mu_s;
+  }
+  return Law(prm);
+}
+
+template <class Law, class Nb>
+auto sheared_with(const Law& law, const Nb& nb) {
+  auto [p, c] = gdem_test::dense_packing({.n = 600, .phi = 0.62, .seed = 11, .v = 0.02, .w = 0.02});
+  const auto cal = gdem::calibrate_hooke<double>(0.3);
+  return gdem::simulation(p, c, law, gdem::constant_volume<double>(0.02), nb, cal.dt);
+}
+
+} // namespace
+
+TEST_CASE_TEMPLATE("vectorised contact batches equal the per-contact path", Law, gdem::hooke<double>,
+                   gdem::hertz_mindlin<double>, gdem::frictionless<double>) {
+  const Law law = friction_law<Law>();
+  const per_contact<Law> scalar_law(law.parameters());
+  auto a = sheared_with(law, gdem::verlet_list<double>(0.2));
+  auto b = sheared_with(scalar_law, gdem::verlet_list<double>(0.2));
+  REQUIRE(a.contact_count() > 3 * 64); // several batches per pass
+  for (int k = 0; k < 40; ++k) {
+    a.step();
+    b.step();
+  }
+  double df = 0, fscale = 0, dv = 0, vscale = 0;
+  for (std::size_t i = 0; i < a.state().size(); ++i) {
+    df = std::max(df, (a.state().f[i] - b.state().f[i]).norm());
+    fscale = std::max(fscale, a.state().f[i].norm());
+    dv = std::max(dv, (a.state().w[i] - b.state().w[i]).norm() + (a.state().v[i] - b.state().v[i]).norm());
+    vscale = std::max(vscale, a.state().v[i].norm());
+  }
+  CHECK(df <= 1e-12 * fscale);
+  CHECK(dv <= 1e-12 * vscale);
+  CHECK((a.contact_virial() - b.contact_virial()).norm() <= 1e-12 * a.contact_virial().norm());
+  CHECK(a.contact_count() == b.contact_count());
+  if constexpr (Law::has_history) {
+    double dh = 0, hscale = 0;
+    for (std::size_t k = 0; k < a.history().values().size(); ++k) {
+      dh = std::max(dh, (a.history().values()[k] - b.history().values()[k]).norm());
+      hscale = std::max(hscale, a.history().values()[k].norm());
+    }
+    CHECK(hscale > 0);
+    CHECK(dh <= 1e-12 * hscale);
+  }
+}
+
+TEST_CASE("nested Verlet list: the physics of the plain Verlet list") {
+  const auto law = friction_law<gdem::hooke<double>>();
+  auto a = sheared_with(law, gdem::verlet_list<double>(0.2));
+  auto b = sheared_with(law, gdem::nested_verlet_list<double>(0.2, 0.02));
+  for (int k = 0; k < 300; ++k) {
+    a.step();
+    b.step();
+  }
+  CHECK(b.neighbour().inner_rebuild_count() > b.neighbour().rebuild_count());
+  CHECK(b.pairs().size() < a.pairs().size()); // the inner list is the short one
+  CHECK(a.contact_count() == b.contact_count());
+  // Same slots (no sorting), different list order: equal up to re-associated sums.
+  double dv = 0, vscale = 0;
+  for (std::size_t i = 0; i < a.state().size(); ++i) {
+    dv = std::max(dv, (a.state().v[i] - b.state().v[i]).norm());
+    vscale = std::max(vscale, a.state().v[i].norm());
+  }
+  CHECK(dv <= 1e-8 * vscale);
+  CHECK((a.stress() - b.stress()).norm() <= 1e-8 * a.stress().norm());
 }
