@@ -44,8 +44,9 @@ struct config {
   double cell_mass = 0.0;
   double cell_frequency = 2.2;
   // [neighbour]
-  std::string strategy = "verlet_list";
+  std::string strategy = "nested_verlet_list";
   double skin = 0.2;
+  double inner_skin = 0.02;
   // [run]
   std::uint64_t steps = 200000;
   std::uint64_t sample_every = 100;
@@ -67,8 +68,8 @@ inline const std::vector<std::string> contact_laws{"hooke", "frictionless", "her
 inline const std::vector<std::string> ensemble_types{"constant_stress", "per_component_stress",
                                                      "constant_volume", "pressure_shear_rate",
                                                      "fixed_cell"};
-inline const std::vector<std::string> neighbour_strategies{"verlet_list", "linked_cells",
-                                                           "all_pairs"};
+inline const std::vector<std::string> neighbour_strategies{"nested_verlet_list", "verlet_list",
+                                                           "linked_cells", "all_pairs"};
 
 inline po::options_description describe(config& c) {
   po::options_description d("gdem-run options (INI sections [system], [contact], [ensemble], "
@@ -118,9 +119,11 @@ inline po::options_description describe(config& c) {
     ("ensemble.cell_frequency", po::value(&c.cell_frequency)->default_value(c.cell_frequency),
      "w_g / sqrt(kn/m) [-], > 0, for the default cell mass")
     ("neighbour.strategy", po::value(&c.strategy)->default_value(c.strategy),
-     "verlet_list | linked_cells | all_pairs")
+     "nested_verlet_list | verlet_list | linked_cells | all_pairs")
     ("neighbour.skin", po::value(&c.skin)->default_value(c.skin),
-     "Verlet skin [a], in [0, 1] (verlet_list only)")
+     "Verlet skin [a], in [0, 1] (the outer skin of nested_verlet_list)")
+    ("neighbour.inner_skin", po::value(&c.inner_skin)->default_value(c.inner_skin),
+     "inner-list skin [a], in [0, neighbour.skin] (nested_verlet_list only)")
     ("run.steps", po::value(&c.steps)->default_value(c.steps),
      "production steps after preparation [-], >= 1")
     ("run.sample_every", po::value(&c.sample_every)->default_value(c.sample_every),
@@ -204,6 +207,7 @@ inline void validate(const config& c) {
   in_range("ensemble.cell_frequency", c.cell_frequency, 0, inf, true, true);
   detail::one_of("neighbour.strategy", c.strategy, neighbour_strategies);
   in_range("neighbour.skin", c.skin, 0, 1, false, false, "[a]");
+  in_range("neighbour.inner_skin", c.inner_skin, 0, c.skin, false, false, "[a]");
   if (c.steps < 1)
     throw gdem::parameter_error("run.steps", "must be >= 1");
   if (c.sample_every < 1)

@@ -313,7 +313,9 @@ void run_ensemble(run_context& ctx, const Law& law, const Neighbour& nb) {
 template <class Law>
 void run_neighbour(run_context& ctx, const Law& law) {
   const std::string& s = ctx.cfg.strategy;
-  if (s == "verlet_list")
+  if (s == "nested_verlet_list")
+    run_ensemble(ctx, law, gdem::nested_verlet_list<T>(ctx.cfg.skin, ctx.cfg.inner_skin));
+  else if (s == "verlet_list")
     run_ensemble(ctx, law, gdem::verlet_list<T>(ctx.cfg.skin));
   else if (s == "linked_cells")
     run_ensemble(ctx, law, gdem::linked_cells<T>{});

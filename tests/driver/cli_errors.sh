@@ -22,6 +22,8 @@ expect_error contact.friction --contact.friction=-0.1
 expect_error ensemble.type --ensemble.type=npt
 expect_error contact.law --contact.law=lj
 expect_error neighbour.strategy --neighbour.strategy=octree
+expect_error neighbour.inner_skin --neighbour.inner_skin=0.3
+expect_error neighbour.inner_skin --neighbour.skin=0.1 --neighbour.inner_skin=0.15
 expect_error system.particles --system.particles=1
 expect_error system.initial_volume_fraction --system.initial_volume_fraction=0.6
 expect_error run.dt_over_tc --run.dt_over_tc=0.5
