@@ -74,6 +74,47 @@ void bm_contact(benchmark::State& state, Law law) {
   state.SetLabel("items = contacts");
 }
 
+/// The vectorised path: evaluate_lane over a structure-of-arrays batch, as the force loop does.
+template <class Law>
+void bm_lanes(benchmark::State& state, Law law) {
+  constexpr std::size_t B = 64;
+  struct soa {
+    alignas(64) T nx[B], ny[B], nz[B], dist[B], delta[B], r[B], me[B], vx[B], vy[B], vz[B];
+    alignas(64) T wx[B], wy[B], wz[B], ux[B], uy[B], uz[B], fx[B], fy[B], fz[B], tx[B], fn[B];
+  };
+  static soa b; // static: 16 KiB, off the stack
+  std::mt19937_64 gen(7);
+  std::uniform_real_distribution<T> u(-1, 1);
+  for (std::size_t q = 0; q < B; ++q) {
+    const gdem::vec3<T> n = gdem::vec3<T>(u(gen), u(gen), u(gen)).normalized();
+    b.nx[q] = n[0], b.ny[q] = n[1], b.nz[q] = n[2];
+    b.delta[q] = T(1e-4) * (T(1) + u(gen));
+    b.dist[q] = T(1) - b.delta[q];
+    b.r[q] = T(0.5), b.me[q] = T(0.5);
+    b.vx[q] = T(1e-3) * u(gen), b.vy[q] = T(1e-3) * u(gen), b.vz[q] = T(1e-3) * u(gen);
+    b.wx[q] = T(1e-3) * u(gen), b.wy[q] = T(1e-3) * u(gen), b.wz[q] = T(1e-3) * u(gen);
+    b.ux[q] = b.uy[q] = b.uz[q] = 0;
+  }
+  for (auto _ : state) {
+    for (std::size_t q = 0; q < B; ++q) {
+      gdem::contact_lane<T> c{};
+      c.nx = b.nx[q], c.ny = b.ny[q], c.nz = b.nz[q], c.dist = b.dist[q], c.delta = b.delta[q];
+      c.ri = c.rj = b.r[q], c.inv_rsum = T(1) / (T(2) * b.r[q]), c.meff = b.me[q];
+      c.vx = b.vx[q], c.vy = b.vy[q], c.vz = b.vz[q];
+      c.wix = b.wx[q], c.wiy = b.wy[q], c.wiz = b.wz[q], c.wjx = -b.wx[q], c.wjy = -b.wy[q],
+      c.wjz = -b.wz[q];
+      c.ux = b.ux[q], c.uy = b.uy[q], c.uz = b.uz[q];
+      law.evaluate_lane(c, cal.dt);
+      b.ux[q] = c.ux, b.uy[q] = c.uy, b.uz[q] = c.uz;
+      b.fx[q] = c.fx, b.fy[q] = c.fy, b.fz[q] = c.fz, b.tx[q] = c.tix, b.fn[q] = c.fn;
+    }
+    benchmark::DoNotOptimize(b.fx);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * B));
+  state.SetLabel("items = contacts");
+}
+
 template <class Neighbour>
 void bm_build(benchmark::State& state, Neighbour nb) {
   const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
@@ -99,13 +140,15 @@ void bm_traverse(benchmark::State& state, Neighbour nb) {
   state.SetLabel("items = particles");
 }
 
-template <class Ensemble>
-void bm_step(benchmark::State& state, Ensemble ens) {
+template <class Ensemble, class Neighbour = gdem::nested_verlet_list<T>>
+void bm_step(benchmark::State& state, Ensemble ens, Neighbour nb = Neighbour(0.2, 0.02)) {
   const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
   if constexpr (requires { ens.for_particles(std::size_t{}); })
     ens.for_particles(ck.p.size());
-  gdem::simulation sim(ck.p, ck.cell, gdem::hooke<T>(gdem::to_hooke_params(cal)), ens,
-                       gdem::verlet_list<T>(0.2), cal.dt);
+  gdem::step_options<T> so;
+  so.dt = cal.dt;
+  so.sort_every = 8; // as gdem-run and shear_throughput
+  gdem::simulation sim(ck.p, ck.cell, gdem::hooke<T>(gdem::to_hooke_params(cal)), ens, nb, so);
   for (auto _ : state)
     sim.step();
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * ck.p.size()));
@@ -115,6 +158,10 @@ void bm_step(benchmark::State& state, Ensemble ens) {
 } // namespace
 
 BENCHMARK_CAPTURE(bm_contact, hooke_history, gdem::hooke<T>(gdem::to_hooke_params(cal)));
+BENCHMARK_CAPTURE(bm_lanes, hooke_history_batch, gdem::hooke<T>(gdem::to_hooke_params(cal)));
+BENCHMARK_CAPTURE(bm_lanes, hertz_mindlin_history_batch,
+                  gdem::hertz_mindlin<T>(gdem::hertz_mindlin<T>::params{1.0, 1.0, cal.gamma_n,
+                                                                        cal.gamma_t, 0.3}));
 BENCHMARK_CAPTURE(bm_contact, frictionless_no_history,
                   gdem::frictionless<T>(gdem::frictionless<T>::params{1.0, cal.gamma_n}));
 BENCHMARK_CAPTURE(bm_contact, hertz_mindlin_history,
@@ -123,9 +170,15 @@ BENCHMARK_CAPTURE(bm_contact, hertz_mindlin_history,
 
 BENCHMARK_CAPTURE(bm_build, linked_cells, gdem::linked_cells<T>{})->Arg(2000)->Arg(10000);
 BENCHMARK_CAPTURE(bm_build, verlet_list, gdem::verlet_list<T>(0.2))->Arg(2000)->Arg(10000);
+BENCHMARK_CAPTURE(bm_build, nested_verlet_list, gdem::nested_verlet_list<T>(0.2, 0.02))
+    ->Arg(2000)
+    ->Arg(10000);
 BENCHMARK_CAPTURE(bm_build, all_pairs, gdem::all_pairs<T>{})->Arg(2000);
 
 BENCHMARK_CAPTURE(bm_traverse, verlet_list, gdem::verlet_list<T>(0.2))->Arg(2000)->Arg(10000);
+BENCHMARK_CAPTURE(bm_traverse, nested_verlet_list, gdem::nested_verlet_list<T>(0.2, 0.02))
+    ->Arg(2000)
+    ->Arg(10000);
 BENCHMARK_CAPTURE(bm_traverse, linked_cells_every_step, gdem::linked_cells<T>{})
     ->Arg(2000)
     ->Arg(10000);
@@ -142,5 +195,9 @@ BENCHMARK_CAPTURE(bm_step, pressure_shear_rate,
     ->Arg(2000)
     ->Arg(10000);
 BENCHMARK_CAPTURE(bm_step, fixed_cell, gdem::fixed_cell<T>{})->Arg(2000)->Arg(10000);
+BENCHMARK_CAPTURE(bm_step, constant_volume_verlet_list, gdem::constant_volume<T>(8.68e-4),
+                  gdem::verlet_list<T>(0.2))
+    ->Arg(2000)
+    ->Arg(10000);
 
 BENCHMARK_MAIN();

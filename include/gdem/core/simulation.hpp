@@ -27,6 +27,7 @@
 #include <cmath>
 #include <cstdint>
 #include <sstream>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -170,7 +171,9 @@ public:
             g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
     sr_.resize(p_.size());
     kin_.resize(p_.size());
-    for_particles([&](std::size_t i0, std::size_t i1) {
+    motion_.assign(static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
+    for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
+      T ds2max = 0; // the largest reduced step, for the neighbour strategy's rebuild test
       T* v = p_.v.data()->data();
       T* w = p_.w.data()->data();
       T* s = p_.s.data()->data();
@@ -200,17 +203,20 @@ public:
           w[3 * i + 1] = wy;
           w[3 * i + 2] = wz;
         }
-        const vec3<T> sn = triclinic_cell<T>::wrap(
-            vec3<T>(s[3 * i] + (g00 * vx + g01 * vy + g02 * vz),
-                    s[3 * i + 1] + (g11 * vy + g12 * vz), s[3 * i + 2] + g22 * vz));
+        const T dsx = g00 * vx + g01 * vy + g02 * vz, dsy = g11 * vy + g12 * vz, dsz = g22 * vz;
+        ds2max = std::max(ds2max, dsx * dsx + dsy * dsy + dsz * dsz);
+        const vec3<T> sn =
+            triclinic_cell<T>::wrap(vec3<T>(s[3 * i] + dsx, s[3 * i + 1] + dsy, s[3 * i + 2] + dsz));
         s[3 * i] = sn[0];
         s[3 * i + 1] = sn[1];
         s[3 * i + 2] = sn[2];
         sr_[i] = {sn[0], sn[1], sn[2], p_.radius[i]};
         kin_[i] = {vx, vy, vz, p_.mass[i], wx, wy, wz, T(0)};
       }
+      motion_[thread] = ds2max;
     });
     mirrors_fresh_ = true;
+    motion_noted_ = true;
     if (moving) {
       cell_.set_h(h_new);
       if (opt_.flips && cell_.needs_flip(opt_.flip_threshold))
@@ -266,6 +272,7 @@ public:
       s = triclinic_cell<T>::apply_flip_to_reduced(m_inv, s);
     force_rebuild_ = true;
     mirrors_fresh_ = false;
+    motion_noted_ = false;
     ++flips_;
     return true;
   }
@@ -613,12 +620,19 @@ private:
 
   /// Run f(i0, i1) over the particles: one contiguous range per thread (static partition, so a
   /// thread works on the same particles in every pass), or one range when single-threaded.
+  /// f may also take the thread index as a third argument.
   template <class F>
   void for_particles(F&& f) {
     const std::size_t n = p_.size();
     const int nt = threads_for(4 * n);
+    auto call = [&](std::size_t i0, std::size_t i1, std::size_t t) {
+      if constexpr (std::is_invocable_v<F&, std::size_t, std::size_t, std::size_t>)
+        f(i0, i1, t);
+      else
+        f(i0, i1);
+    };
     if (nt <= 1) {
-      f(std::size_t{0}, n);
+      call(std::size_t{0}, n, std::size_t{0});
       return;
     }
 #if defined(_OPENMP)
@@ -626,13 +640,22 @@ private:
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
       const auto m = static_cast<std::size_t>(nt);
-      f(n * t / m, n * (t + 1) / m);
+      call(n * t / m, n * (t + 1) / m, t);
     }
 #endif
   }
 
   /// Ask the neighbour strategy for the list; remap histories by id after a rebuild.
   void update_pairs() {
+    if constexpr (requires(Neighbour& nb, T ds) { nb.note_motion(ds); }) {
+      if (motion_noted_) {
+        T m = 0;
+        for (const T x : motion_)
+          m = std::max(m, x);
+        nb_.note_motion(std::sqrt(m));
+      }
+    }
+    motion_noted_ = false;
     rebuilt_ = nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_);
     if (rebuilt_) {
       if (!saved_pending_)
@@ -676,7 +699,8 @@ private:
   /// The list is consumed in batches of up to `batch_size` touching pairs, each in four passes:
   ///   1. distances of the next pairs (packed (s, R) mirror) until the batch is full: a touching
   ///      pair is appended (written unconditionally, kept by advancing the count) with its
-  ///      branch vector and history, and every history slot is reset — no data-dependent branch;
+  ///      branch vector, and the histories of the others are reset (multiplied by 0, or copied
+  ///      and reset for non-vector histories) — no data-dependent branch;
   ///   2. gather the particles' radii, masses, velocities and spins into the batch (SoA);
   ///   3. geometry and contact law lane by lane: for a lane_contact_law a branch-free loop the
   ///      compiler vectorises across contacts (with -fno-math-errno, which gdem::gdem sets, for
@@ -728,12 +752,17 @@ private:
         s.rz[m] = rz;
         s.d2[m] = d2;
         s.k[m] = static_cast<std::uint32_t>(k);
-        if constexpr (Law::has_history) {
-          s.h[m] = hist[k];
-          hist[k] = contact_history<Law>::zero();
-        }
         const T rsum = a.r + b.r;
-        m += d2 < rsum * rsum ? 1 : 0;
+        const bool touch = d2 < rsum * rsum;
+        if constexpr (Law::has_history) {
+          if constexpr (vec_history)
+            hist[k] *= T(touch); // reset unless touching: exact, and no branch
+          else {
+            s.h[m] = hist[k];
+            hist[k] = contact_history<Law>::zero();
+          }
+        }
+        m += touch ? 1 : 0;
       }
       touching += m;
       // 2. Gather.
@@ -756,10 +785,14 @@ private:
           s.wjy[q] = kj.wy;
           s.wjz[q] = kj.wz;
         }
-        if constexpr (lanes && vec_history) {
-          s.ux[q] = s.h[q][0];
-          s.uy[q] = s.h[q][1];
-          s.uz[q] = s.h[q][2];
+        if constexpr (vec_history) {
+          const vec3<T>& u = hist[s.k[q]];
+          if constexpr (lanes) {
+            s.ux[q] = u[0];
+            s.uy[q] = u[1];
+            s.uz[q] = u[2];
+          } else
+            s.h[q] = u;
         }
       }
       // 3. Geometry and law (THEORY.md section 2); one division gives 1/|r|, 1/(R_i + R_j) and
@@ -986,6 +1019,8 @@ private:
   std::vector<std::size_t> row_, fill_;
   bool saved_pending_ = false;
   bool mirrors_fresh_ = false; ///< sr_/kin_ match the particles (set by step()'s drift pass)
+  std::vector<T> motion_;      ///< per thread: the largest |ds|^2 of the last drift pass
+  bool motion_noted_ = false;  ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
   mutable mat3<T> sigma_ = mat3<T>::Zero();

@@ -5,7 +5,9 @@
 // after the particles moved; it decides whether to rebuild and returns true if it did (the
 // simulation then remaps contact histories by particle id). `force_rebuild` is set after flips and
 // reordering. The list must contain every pair with |r_ij| < contact_cutoff (minimum image); it
-// may contain more (a Verlet skin).
+// may contain more (a Verlet skin). A strategy may also provide `note_motion(ds)`: the simulation
+// then calls it before each update with a bound on every particle's reduced displacement since
+// the previous update (strategies with a displacement criterion use it to skip their O(N) test).
 #pragma once
 
 #include "gdem/core/cell.hpp"

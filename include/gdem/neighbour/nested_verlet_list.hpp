@@ -40,8 +40,21 @@ public:
                     "must be in [0, neighbour.skin]");
   }
 
+  /// Optional (see neighbour/concepts.hpp): every particle moved by at most `ds` (reduced
+  /// coordinates) since the previous update; lets the rebuild tests skip their O(N) pass.
+  void note_motion(T ds) noexcept {
+    inner_ref_.add_motion(ds);
+    outer_ref_.add_motion(ds);
+    noted_ = true;
+  }
+
   bool update(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, bool force,
               pair_vector& out) {
+    if (!noted_) {
+      inner_ref_.forget_motion();
+      outer_ref_.forget_motion();
+    }
+    noted_ = false;
     const bool fresh = force || !built_ || p.size() != outer_ref_.size();
     if (!fresh && !inner_ref_.exceeded(p, c, cutoff + inner_skin_, inner_skin_))
       return false;
@@ -79,7 +92,7 @@ private:
   }
 
   T skin_, inner_skin_;
-  bool built_ = false;
+  bool built_ = false, noted_ = false;
   detail::cell_binning<T> binning_;
   detail::displacement_reference<T> outer_ref_, inner_ref_;
   pair_vector outer_;

@@ -12,6 +12,8 @@
 #include "gdem/core/linalg.hpp"
 #include "gdem/neighbour/linked_cells.hpp"
 
+#include <limits>
+
 namespace gdem {
 namespace detail {
 
@@ -26,8 +28,17 @@ public:
     s_.assign(p.s.begin(), p.s.end());
     h_ = c.h();
     h_inv_ = c.h_inv();
+    h_norm_ = spectral_norm<T>(h_);
+    drift_ = 0;
   }
   [[nodiscard]] std::size_t size() const noexcept { return s_.size(); }
+
+  /// Every particle moved by at most `ds` in reduced coordinates since the last call (or the
+  /// record): the bound max_i |H_b ds_i| <= ||H_b|| sum ds lets exceeded() skip its pass over
+  /// the particles while 2 ||H_b|| sum ds stays within the budget.
+  void add_motion(T ds) noexcept { drift_ += h_norm_ * ds; }
+  /// Motion not declared by add_motion (positions set directly): no bound until the next record.
+  void forget_motion() noexcept { drift_ = std::numeric_limits<T>::infinity(); }
 
   /// True when the list may miss a pair (the inequality above fails).
   [[nodiscard]] bool exceeded(const particles<T>& p, const triclinic_cell<T>& c, T r_list,
@@ -36,29 +47,32 @@ public:
     const T budget = margin - strain * r_list;
     if (budget <= T(0))
       return true;
+    if (T(2) * drift_ <= budget)
+      return false; // the declared motion alone proves the list valid
     const T limit2 = T(0.25) * budget * budget; // 2 max|d| > budget  <=>  max|d|^2 > budget^2/4
-    // Branch-free maximum over all particles (vectorisable), compared once.
+    // Branch-free test over all particles (an integer OR reduction vectorises; a floating-point
+    // maximum would not without -ffinite-math-only), compared once.
     const T b00 = h_(0, 0), b01 = h_(0, 1), b02 = h_(0, 2), b11 = h_(1, 1), b12 = h_(1, 2),
             b22 = h_(2, 2);
     const T* s = p.s.data()->data();
     const T* s0 = s_.data()->data();
-    T max2 = 0;
+    unsigned any = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      T d[3];
-      for (int k = 0; k < 3; ++k) {
-        const T x = s[3 * i + k] - s0[3 * i + k];
-        d[k] = x - detail::round_small(x);
-      }
-      const T dx = b00 * d[0] + b01 * d[1] + b02 * d[2], dy = b11 * d[1] + b12 * d[2],
-              dz = b22 * d[2];
-      max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
+      T x = s[3 * i] - s0[3 * i], y = s[3 * i + 1] - s0[3 * i + 1], z = s[3 * i + 2] - s0[3 * i + 2];
+      x -= detail::round_small(x);
+      y -= detail::round_small(y);
+      z -= detail::round_small(z);
+      const T dx = b00 * x + b01 * y + b02 * z, dy = b11 * y + b12 * z, dz = b22 * z;
+      any |= static_cast<unsigned>(dx * dx + dy * dy + dz * dz > limit2);
     }
-    return max2 > limit2;
+    return any != 0;
   }
 
 private:
   typename particles<T>::vec_array s_;
   mat3<T> h_ = mat3<T>::Identity(), h_inv_ = mat3<T>::Identity();
+  T h_norm_ = 1;
+  T drift_ = std::numeric_limits<T>::infinity(); ///< sum of declared motion, build frame [a]
 };
 
 } // namespace detail
@@ -73,8 +87,18 @@ public:
     detail::require(skin >= T(0), "neighbour.skin", "must be >= 0");
   }
 
+  /// Optional (see neighbour/concepts.hpp): every particle moved by at most `ds` (reduced
+  /// coordinates) since the previous update; lets the rebuild test skip its O(N) pass.
+  void note_motion(T ds) noexcept {
+    reference_.add_motion(ds);
+    noted_ = true;
+  }
+
   bool update(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, bool force,
               pair_vector& out) {
+    if (!noted_)
+      reference_.forget_motion();
+    noted_ = false;
     if (!force && built_ && p.size() == reference_.size() && !exceeded(p, c, cutoff))
       return false;
     binning_.build_pairs(p, c, cutoff + skin_, out);
@@ -94,7 +118,7 @@ public:
 
 private:
   T skin_;
-  bool built_ = false;
+  bool built_ = false, noted_ = false;
   detail::cell_binning<T> binning_;
   detail::displacement_reference<T> reference_;
   std::size_t rebuilds_ = 0;
