@@ -327,8 +327,12 @@ public:
       force_bearing_ = tot.bearing;
       return;
     }
-    // Deterministic threads: fixed contiguous chunks of the pair list, one force buffer per
-    // thread, reduced in thread order (the result depends on the thread count only).
+    // Deterministic threads: thread t owns the particles [n t/nt, n (t+1)/nt) (the static
+    // partition of the particle loops) and the list rows of its particles. It writes forces on
+    // particles it owns directly into p_.f / p_.torque and defers those on other threads'
+    // particles; after a barrier each thread adds the deferred contributions to its particles in
+    // thread order. With spatial sorting few pairs cross the partition, and the result depends on
+    // the thread count only.
     buffers_.resize(static_cast<std::size_t>(nt));
     std::vector<pair_totals> tot(static_cast<std::size_t>(nt));
 #if defined(_OPENMP)
@@ -341,33 +345,27 @@ public:
       const int t = 0;
 #endif
       auto& b = buffers_[static_cast<std::size_t>(t)];
-      b.f.resize(n);
-      b.torque.resize(n);
-      // Rows split where the pair count crosses t/nt of the list (fixed for a given list).
-      const std::size_t m = pairs_.size();
-      auto row_at = [&](int q) {
-        const std::size_t k = m * static_cast<std::size_t>(q) / static_cast<std::size_t>(nt);
-        return static_cast<std::size_t>(std::lower_bound(row_.begin(), row_.end(), k) -
-                                        row_.begin());
-      };
-      const std::size_t r0 = t == 0 ? 0 : std::min(row_at(t), n);
-      const std::size_t r1 = t + 1 == nt ? n : std::min(row_at(t + 1), n);
-      accumulate(r0, r1, b.f.data(), b.torque.data(), true, history_dt,
-                 tot[static_cast<std::size_t>(t)], b.contacts);
-#if defined(_OPENMP)
-#pragma omp barrier
-#endif
       const std::size_t i0 = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
       const std::size_t i1 = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
       for (std::size_t i = i0; i < i1; ++i) {
-        vec3<T> f = buffers_[0].f[i], tq = buffers_[0].torque[i];
-        for (std::size_t q = 1; q < buffers_.size(); ++q) {
-          f += buffers_[q].f[i];
-          tq += buffers_[q].torque[i];
-        }
-        p_.f[i] = f;
-        p_.torque[i] = tq;
+        p_.f[i].setZero();
+        p_.torque[i].setZero();
       }
+      b.deferred.clear();
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+      accumulate(i0, i1, p_.f.data(), p_.torque.data(), false, history_dt,
+                 tot[static_cast<std::size_t>(t)], b.contacts, i0, i1, &b.deferred);
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+      for (const auto& other : buffers_)
+        for (const deferred_force& d : other.deferred)
+          if (d.j >= i0 && d.j < i1) {
+            p_.f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
+            p_.torque[d.j] += vec3<T>(d.tx, d.ty, d.tz);
+          }
     }
     virial_.setZero();
     contacts_ = force_bearing_ = 0;
@@ -578,9 +576,14 @@ private:
     std::uint32_t k[B];
     typename Law::history_type h[B];
   };
+  /// A force and torque on particle j from a pair processed by another thread.
+  struct deferred_force {
+    std::size_t j;
+    T fx, fy, fz, tx, ty, tz;
+  };
   struct force_buffer {
-    typename particles<T>::vec_array f, torque;
     std::vector<kernel_batch> contacts;
+    std::vector<deferred_force> deferred;
   };
 
   int threads_for(std::size_t pairs) const noexcept {
@@ -696,6 +699,7 @@ private:
 
   /// The force kernel over the rows [r0, r1) of the pair list (grouped by first index, `row_`):
   /// forces and torques into f/tq (zeroed first when `zero`), contact virial and counts into tot.
+  /// Forces on particles j outside [own0, own1) go to `deferred` (threads; see compute_forces).
   /// The list is consumed in batches of up to `batch_size` touching pairs, each in four passes:
   ///   1. distances of the next pairs (packed (s, R) mirror) until the batch is full: a touching
   ///      pair is appended (written unconditionally, kept by advancing the count) with its
@@ -709,7 +713,9 @@ private:
   /// Reduced coordinates are wrapped into [0,1), so a reduced difference lies in (-1, 1) and its
   /// minimum image is d - round_small(d).
   void accumulate(std::size_t r0, std::size_t r1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
-                  pair_totals& tot, std::vector<kernel_batch>& scratch) {
+                  pair_totals& tot, std::vector<kernel_batch>& scratch, std::size_t own0 = 0,
+                  std::size_t own1 = std::size_t(-1),
+                  std::vector<deferred_force>* deferred = nullptr) {
     const std::size_t n = p_.size();
     if (zero)
       for (std::size_t i = 0; i < n; ++i) {
@@ -877,22 +883,30 @@ private:
         const std::uint32_t i = pr[kk].i, j = pr[kk].j;
         const T fx = s.fx[q], fy = s.fy[q], fz = s.fz[q];
         T* fi = f[i].data();
-        T* fj = f[j].data();
         fi[0] += fx;
         fi[1] += fy;
         fi[2] += fz;
-        fj[0] -= fx;
-        fj[1] -= fy;
-        fj[2] -= fz;
         if constexpr (Law::needs_spin) {
           T* ti = tq[i].data();
-          T* tj = tq[j].data();
           ti[0] += s.tix[q];
           ti[1] += s.tiy[q];
           ti[2] += s.tiz[q];
-          tj[0] += s.tjx[q];
-          tj[1] += s.tjy[q];
-          tj[2] += s.tjz[q];
+        }
+        if (j >= own0 && j < own1) [[likely]] {
+          T* fj = f[j].data();
+          fj[0] -= fx;
+          fj[1] -= fy;
+          fj[2] -= fz;
+          if constexpr (Law::needs_spin) {
+            T* tj = tq[j].data();
+            tj[0] += s.tjx[q];
+            tj[1] += s.tjy[q];
+            tj[2] += s.tjz[q];
+          }
+        } else if constexpr (Law::needs_spin) {
+          deferred->push_back({j, -fx, -fy, -fz, s.tjx[q], s.tjy[q], s.tjz[q]});
+        } else {
+          deferred->push_back({j, -fx, -fy, -fz, T(0), T(0), T(0)});
         }
         if constexpr (Law::has_history) {
           if constexpr (lanes && vec_history)
