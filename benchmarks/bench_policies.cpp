@@ -152,6 +152,30 @@ void bm_step(benchmark::State& state, Ensemble ens, Neighbour nb = Neighbour(0.2
   for (auto _ : state)
     sim.step();
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * ck.p.size()));
+  state.counters["Z"] = 2.0 * double(sim.contact_count()) / double(ck.p.size());
+  state.SetLabel("items = particle-steps");
+}
+
+/// constant_stress held at the state's own stress (p and tau measured on it), so that the state
+/// stays statistically the one constant_volume shears: the difference is the ensemble's cost, not
+/// a change of contact network (an imposed p above the state's compresses it: more contacts).
+void bm_step_stress_matched(benchmark::State& state) {
+  const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
+  gdem::simulation probe(ck.p, ck.cell, gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                         gdem::constant_volume<T>(8.68e-4), gdem::nested_verlet_list<T>(0.2, 0.02),
+                         cal.dt);
+  gdem::constant_stress<T> ens(
+      gdem::stress_control<T>{probe.pressure(), -probe.stress()(0, 1), 0, 0});
+  ens.for_particles(ck.p.size());
+  gdem::step_options<T> so;
+  so.dt = cal.dt;
+  so.sort_every = 8;
+  gdem::simulation sim(ck.p, ck.cell, gdem::hooke<T>(gdem::to_hooke_params(cal)), ens,
+                       gdem::nested_verlet_list<T>(0.2, 0.02), so);
+  for (auto _ : state)
+    sim.step();
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * ck.p.size()));
+  state.counters["Z"] = 2.0 * double(sim.contact_count()) / double(ck.p.size());
   state.SetLabel("items = particle-steps");
 }
 
@@ -195,6 +219,7 @@ BENCHMARK_CAPTURE(bm_step, pressure_shear_rate,
     ->Arg(2000)
     ->Arg(10000);
 BENCHMARK_CAPTURE(bm_step, fixed_cell, gdem::fixed_cell<T>{})->Arg(2000)->Arg(10000);
+BENCHMARK(bm_step_stress_matched)->Arg(2000)->Arg(10000);
 BENCHMARK_CAPTURE(bm_step, constant_volume_verlet_list, gdem::constant_volume<T>(8.68e-4),
                   gdem::verlet_list<T>(0.2))
     ->Arg(2000)

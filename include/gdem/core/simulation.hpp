@@ -171,6 +171,7 @@ public:
             g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
     sr_.resize(p_.size());
     kin_.resize(p_.size());
+    kinetic_fresh_ = false; // the kick below changes the velocities
     motion_.assign(static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
     for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
       T ds2max = 0; // the largest reduced step, for the neighbour strategy's rebuild test
@@ -223,11 +224,15 @@ public:
         flip();
     }
     compute_forces();
-    for_particles([&](std::size_t i0, std::size_t i1) {
+    // The second half kick; for ensembles that read the stress it also sums the kinetic tensor
+    // sum m v' (x) v' (six components, per thread, reduced in thread order).
+    kinetic_parts_.assign(6 * static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
+    for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
       T* v = p_.v.data()->data();
       T* w = p_.w.data()->data();
       const T* f = p_.f.data()->data();
       const T* tq = p_.torque.data()->data();
+      T kxx = 0, kxy = 0, kxz = 0, kyy = 0, kyz = 0, kzz = 0;
       for (std::size_t i = i0; i < i1; ++i) {
         const T hm = h * p_.inv_mass[i];
         T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
@@ -240,6 +245,15 @@ public:
         v[3 * i] = vx;
         v[3 * i + 1] = vy;
         v[3 * i + 2] = vz;
+        if constexpr (ensemble_uses_stress()) {
+          const T m = p_.mass[i];
+          kxx += m * vx * vx;
+          kxy += m * vx * vy;
+          kxz += m * vx * vz;
+          kyy += m * vy * vy;
+          kyz += m * vy * vz;
+          kzz += m * vz * vz;
+        }
         if constexpr (Law::needs_spin) {
           const T hi = h * p_.inv_inertia[i];
           w[3 * i] += hi * tq[3 * i];
@@ -247,7 +261,10 @@ public:
           w[3 * i + 2] += hi * tq[3 * i + 2];
         }
       }
+      T* k = &kinetic_parts_[6 * thread];
+      k[0] = kxx, k[1] = kxy, k[2] = kxz, k[3] = kyy, k[4] = kyz, k[5] = kzz;
     });
+    kinetic_fresh_ = ensemble_uses_stress();
     {
       const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
       compute_stress();
@@ -412,6 +429,7 @@ public:
   }
   /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
   [[nodiscard]] particles<T>& state() noexcept {
+    kinetic_fresh_ = false;
     return p_;
   }
   void refresh() {
@@ -997,15 +1015,28 @@ private:
       return true;
   }
 
+  /// The barostat's inputs; 2 KE comes from the end-of-step kick's kinetic tensor while the
+  /// velocities are unchanged since (mutable state() access or a new kick clears kinetic_fresh_).
   ensemble_context<T> context(T h) {
     if constexpr (ensemble_uses_stress())
-      kinetic2_ = T(2) * translational_energy();
+      kinetic2_ = kinetic_fresh_ ? kinetic_.trace() : T(2) * translational_energy();
     return {cell_, sigma_, kinetic2_, p_.size(), h};
   }
 
   void compute_stress() {
     if constexpr (ensemble_uses_stress()) {
-      sigma_ = sym<T>(virial_ + kinetic_tensor()) / cell_.volume();
+      if (kinetic_fresh_) {
+        mat3<T> k = mat3<T>::Zero();
+        for (std::size_t q = 0; q + 5 < kinetic_parts_.size(); q += 6) {
+          const T* x = &kinetic_parts_[q];
+          mat3<T> part;
+          part << x[0], x[1], x[2], x[1], x[3], x[4], x[2], x[4], x[5];
+          k += part;
+        }
+        kinetic_ = k;
+      } else
+        kinetic_ = kinetic_tensor();
+      sigma_ = sym<T>(virial_ + kinetic_) / cell_.volume();
       stress_current_ = true;
     } else {
       stress_current_ = false;
@@ -1040,6 +1071,9 @@ private:
   mutable mat3<T> sigma_ = mat3<T>::Zero();
   mutable bool stress_current_ = false;
   T kinetic2_ = 0;
+  mat3<T> kinetic_ = mat3<T>::Zero(); ///< sum m v' (x) v' at the last compute_stress()
+  std::vector<T> kinetic_parts_;      ///< per-thread sums of the end-of-step kick
+  bool kinetic_fresh_ = false;        ///< kinetic_parts_ match the current velocities
   std::size_t contacts_ = 0, force_bearing_ = 0, flips_ = 0;
   std::uint64_t steps_ = 0;
   T time_ = 0;
