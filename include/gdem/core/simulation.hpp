@@ -45,8 +45,9 @@ struct step_options {
   bool flips = true;         ///< lattice reduction on (keep the cell reduced in unbounded shear)
   T max_dt_omega = T(0.5);   ///< reject dt * omega_max above this (Verlet is unstable at 2)
   unsigned threads = 1;      ///< force-loop threads (OpenMP); results depend on this count only
-  /// Spatially sort particles every this many neighbour-list builds (0: never). Sorting changes
-  /// particle slots (ids stay; histories follow ids): off by default so slots are stable.
+  /// Spatially sort particles every this many neighbour-list builds (0: never; builds as the
+  /// strategy's rebuild_count() counts them). Sorting changes particle slots (ids stay;
+  /// histories follow ids): off by default so slots are stable.
   std::size_t sort_every = 0;
 };
 
@@ -322,8 +323,12 @@ public:
     {
       const detail::scoped_timer t_nb(timer(&step_timings::neighbour));
       update_pairs();
-      // The first build sorts (builds_since_sort_ starts at sort_every - 1).
-      if (opt_.sort_every > 0 && rebuilt_ && ++builds_since_sort_ >= opt_.sort_every) {
+      // The first build sorts (builds_since_sort_ starts at sort_every - 1). Builds are counted
+      // by the strategy's rebuild_count() (a nested list's refilterings do not count).
+      const std::size_t builds = nb_.rebuild_count();
+      const bool new_build = rebuilt_ && builds != builds_seen_;
+      builds_seen_ = builds;
+      if (opt_.sort_every > 0 && new_build && ++builds_since_sort_ >= opt_.sort_every) {
         // Spatial sorting keeps partners close in memory; the list is rebuilt for the new order.
         builds_since_sort_ = 0;
         spatial_sort();
@@ -1057,6 +1062,7 @@ private:
   bool force_rebuild_ = true;
   bool rebuilt_ = false;
   std::size_t builds_since_sort_ = 0;
+  std::size_t builds_seen_ = std::size_t(-1); ///< nb_.rebuild_count() at the last update
   std::vector<force_buffer> buffers_;
   std::vector<kernel_batch> contact_buffer_;
   std::vector<packed> sr_;
