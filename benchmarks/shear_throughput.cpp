@@ -22,6 +22,9 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <sstream>
+#include <map>
+#include <fstream>
 #include <iostream>
 #include <string>
 
@@ -48,6 +51,7 @@ struct options {
   T inner_skin = 0.02;
   unsigned replicate = 1;
   std::uint64_t segments = 1;
+  std::string lammps_data;
 };
 
 [[noreturn]] void usage(const char* msg) {
@@ -56,7 +60,8 @@ struct options {
                "[--mu M] [--skin S] [--prep-steps K] [--comp-steps K] [--relax-steps K] "
                "[--seed K] [--state FILE] [--threads T] [--sort-every K] "
                "[--ensemble constant_volume|constant_stress|pressure_shear_rate] [--replicate K] "
-               "[--neighbour verlet_list|nested_verlet_list] [--inner-skin S] [--segments K]\n";
+               "[--neighbour verlet_list|nested_verlet_list] [--inner-skin S] [--segments K] "
+               "[--lammps-data FILE]\n";
   std::exit(2);
 }
 
@@ -98,6 +103,8 @@ options parse(int argc, char** argv) {
         o.sort_every = std::stoul(v);
       else if (a == "--ensemble")
         o.ensemble = v;
+      else if (a == "--lammps-data")
+        o.lammps_data = v;
       else if (a == "--segments")
         o.segments = std::max<std::uint64_t>(1, std::stoull(v));
       else if (a == "--neighbour")
@@ -173,6 +180,69 @@ std::size_t inner_rebuilds(const Nb& nb) {
     return nb.inner_rebuild_count();
   else
     return nb.rebuild_count();
+}
+
+/// The state of a LAMMPS data file (`write_data` of the anchor deck's restart: atom_style
+/// sphere, triclinic box, Velocities with angular velocities), so that both codes can time the
+/// same configuration. LAMMPS's velocities under `fix deform ... remap v` include the streaming
+/// profile erate (y - ylo) along x; gdem's are peculiar: v' = v - erate (y - ylo) e_x. Contact
+/// histories are not in the file (they start at zero).
+gdem::io::checkpoint<T> read_lammps_data(const std::string& path, T erate) {
+  std::ifstream in(path);
+  if (!in)
+    usage(("cannot open " + path).c_str());
+  std::string line;
+  std::size_t n = 0;
+  T lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0}, xy = 0, xz = 0, yz = 0;
+  struct atom {
+    T d, rho, x, y, z;
+    gdem::vec3<T> v = gdem::vec3<T>::Zero(), w = gdem::vec3<T>::Zero();
+  };
+  std::map<long, atom> atoms;
+  std::string section;
+  while (std::getline(in, line)) {
+    const auto hash = line.find('#');
+    const std::string body = line.substr(0, hash);
+    std::istringstream ls(body);
+    if (body.find("atoms") != std::string::npos && section.empty())
+      ls >> n;
+    else if (body.find("xlo xhi") != std::string::npos)
+      ls >> lo[0] >> hi[0];
+    else if (body.find("ylo yhi") != std::string::npos)
+      ls >> lo[1] >> hi[1];
+    else if (body.find("zlo zhi") != std::string::npos)
+      ls >> lo[2] >> hi[2];
+    else if (body.find("xy xz yz") != std::string::npos)
+      ls >> xy >> xz >> yz;
+    else if (body.rfind("Atoms", 0) == 0 || body.rfind("Velocities", 0) == 0)
+      section = body.substr(0, body.find(' '));
+    else if (!section.empty()) {
+      long id = 0;
+      if (!(ls >> id))
+        continue;
+      if (section == "Atoms") {
+        int type = 0;
+        atom a;
+        ls >> type >> a.d >> a.rho >> a.x >> a.y >> a.z;
+        atoms[id] = a;
+      } else if (section == "Velocities") {
+        atom& a = atoms[id];
+        ls >> a.v[0] >> a.v[1] >> a.v[2] >> a.w[0] >> a.w[1] >> a.w[2];
+      }
+    }
+  }
+  if (n == 0 || atoms.size() != n)
+    usage(("malformed LAMMPS data file " + path).c_str());
+  gdem::mat3<T> h;
+  h << hi[0] - lo[0], xy, xz, 0, hi[1] - lo[1], yz, 0, 0, hi[2] - lo[2];
+  gdem::io::checkpoint<T> ck{gdem::particles<T>{}, gdem::triclinic_cell<T>(h), T(0), 0};
+  for (const auto& [id, a] : atoms) {
+    const gdem::vec3<T> r(a.x - lo[0], a.y - lo[1], a.z - lo[2]);
+    gdem::vec3<T> v = a.v;
+    v[0] -= erate * r[1];
+    ck.p.add(gdem::triclinic_cell<T>::wrap(ck.cell.to_reduced(r)), a.d, a.rho, v, a.w);
+  }
+  return ck;
 }
 
 /// Time o.steps steps of the prepared state under ensemble `ens`.
@@ -265,7 +335,13 @@ int main(int argc, char** argv) {
     const options o = parse(argc, argv);
     const auto cal = gdem::calibrate_hooke<T>(o.mu);
     gdem::io::checkpoint<T> ck;
-    if (!o.state.empty() && std::filesystem::exists(o.state)) {
+    if (!o.lammps_data.empty()) {
+      ck = read_lammps_data(o.lammps_data, o.erate);
+      std::cout << "# loaded LAMMPS data " << o.lammps_data << " (" << ck.p.size()
+                << " particles, histories start at zero)\n";
+      if (ck.p.size() != o.particles)
+        usage("--particles does not match the LAMMPS data file");
+    } else if (!o.state.empty() && std::filesystem::exists(o.state)) {
       ck = gdem::io::read_checkpoint<T>(o.state);
       std::cout << "# loaded state " << o.state << " (" << ck.p.size() << " particles)\n";
       if (ck.p.size() != o.particles)

@@ -6,8 +6,9 @@
 # constant-volume simple shear at erate = dv_x/dy = 8.68e-4 (Lees–Edwards), Verlet skin 0.2
 # checked every step. LAMMPS: the anchor decks (shear_const_volume.in to prepare a steady sheared
 # restart, bench.in to time it), 1 rank, newton off, OMP_NUM_THREADS=1. gdem: shear_throughput,
-# which prepares its own state the same way (insertion, frictionless compression, relaxation,
-# strain-3 shear) and saves it for later runs. For each N the two are run alternately REPS times
+# timing the same configuration (by default LAMMPS's restart, converted with write_data and read
+# with --lammps-data; with SAME_STATE=0 its own state, prepared the same way: insertion,
+# frictionless compression, relaxation, strain-3 shear). For each N the two are run alternately REPS times
 # (the order swapped every repetition), NSTEPS = ATOMSTEPS / N steps each, and the ratio of
 # particle-steps per second gdem/LAMMPS is reported per pair with min/median/max.
 #
@@ -17,7 +18,9 @@
 # Environment: NLIST, REPS, ATOMSTEPS, WORK (scratch dir, default /tmp/gdem_vs_lammps; prepared
 # states are kept there and reused), RESULTS (default $WORK/vs_lammps_results.txt),
 # LAMMPS_ANCHORS (default <repo>/../shared/anchors/lammps), GDEM_ARGS (extra shear_throughput
-# options, e.g. "--neighbour verlet_list" for the single-level list),
+# options, e.g. "--neighbour verlet_list" for the single-level list), SAME_STATE (1, the default: gdem times
+# LAMMPS's own prepared configuration, converted by LAMMPS's write_data, instead of its own; the
+# contact histories then start at zero; 0: each code times its own prepared state),
 # GDEM_BIN (default <repo>/build/perf/benchmarks/shear_throughput), LMP (default lmp).
 # Build gdem first:
 #   cmake -S . -B build/perf -DCMAKE_BUILD_TYPE=Release -DGDEM_BUILD_BENCHMARKS=ON \
@@ -43,6 +46,7 @@ MU=0.3
 ERATE=8.68e-4
 SKIN=${SKIN:-0.2}  # Verlet skin on both sides (env override)
 GDEM_ARGS=${GDEM_ARGS:-} # extra shear_throughput options, e.g. "--neighbour verlet_list"
+SAME_STATE=${SAME_STATE:-1} # 1 (default): gdem starts from LAMMPS's prepared state (write_data of the restart)
 PREPSTEPS=78000 # shear steps of the preparation: strain 3 at erate, dt
 SEED=4242
 
@@ -94,7 +98,7 @@ gdem_parse() {
   echo "# vs_lammps.sh $(date -u +%FT%TZ) host: $(env -u OMP_NUM_THREADS nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
   echo "# LAMMPS: $("$LMP" -h | sed -n 2p | sed 's/^ *//') (1 rank, newton off, OMP_NUM_THREADS=1)"
   echo "# gdem: $GDEM_BIN $GDEM_ARGS ($(git -C "$ROOT" rev-parse --short HEAD)$(git -C "$ROOT" diff --quiet HEAD -- include benchmarks || echo '+local changes'))"
-  echo "# phi=$PHI mu_s=$MU erate=$ERATE skin=$SKIN ATOMSTEPS=$ATOMSTEPS REPS=$REPS; load at start: $(cut -d' ' -f1-3 /proc/loadavg)"
+  echo "# phi=$PHI mu_s=$MU erate=$ERATE skin=$SKIN ATOMSTEPS=$ATOMSTEPS REPS=$REPS SAME_STATE=$SAME_STATE; load at start: $(cut -d' ' -f1-3 /proc/loadavg)"
   echo "# lammps columns: atom-steps/s loop_s steps neigh_builds dangerous Pair% Neigh% Comm% Modify% Z CPU%"
   echo "# gdem   columns: atom-steps/s loop_s steps rebuilds forces% neigh% integ% ensemble+stress% Z CPU%"
 } | tee "$RESULTS"
@@ -109,11 +113,20 @@ for N in $NLIST; do
       -var mu_s $MU -var skin $SKIN -var steps $PREPSTEPS -var seed $SEED -var tag prep_N$N \
       -var restartout state_N$N -log prep_N$N.log -screen none
   fi
-  if [ ! -f "$GSTATE" ]; then
+  if [ "$SAME_STATE" != 1 ] && [ ! -f "$GSTATE" ]; then
     echo "# preparing gdem state $GSTATE (strain 3) ..."
     "$GDEM_BIN" --particles "$N" --steps 0 --phi $PHI --erate $ERATE --mu $MU --skin $SKIN \
       --prep-steps $PREPSTEPS --seed $SEED --state "$GSTATE" > gdem_prep_N$N.out
     grep '^#' gdem_prep_N$N.out
+  fi
+  GDEM_STATE_ARGS=(--state "$GSTATE")
+  if [ "$SAME_STATE" = 1 ]; then
+    LDATA=lammps_state_N$N.data
+    if [ ! -f "$LDATA" ]; then
+      printf 'read_restart %s\nwrite_data %s nocoeff\n' "$RESTART" "$LDATA" > convert_N$N.in
+      "$LMP" -in convert_N$N.in -log none -screen none
+    fi
+    GDEM_STATE_ARGS=(--lammps-data "$LDATA")
   fi
   ratios=()
   cpuratios=()
@@ -125,7 +138,7 @@ for N in $NLIST; do
     }
     run_gdem() {
       "$GDEM_BIN" --particles "$N" --steps "$NSTEPS" --phi $PHI --erate $ERATE --mu $MU \
-        --skin $SKIN --state "$GSTATE" $GDEM_ARGS > gdem_N${N}_r$rep.out
+        --skin $SKIN "${GDEM_STATE_ARGS[@]}" $GDEM_ARGS > gdem_N${N}_r$rep.out
     }
     if [ $((rep % 2)) -eq 1 ]; then run_lammps; run_gdem; else run_gdem; run_lammps; fi
     L=$(lammps_parse lammps_N${N}_r$rep.log)
