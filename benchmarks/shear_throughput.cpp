@@ -22,10 +22,10 @@
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
-#include <sstream>
-#include <map>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <sstream>
 #include <string>
 
 namespace {
@@ -267,7 +267,8 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
   // Optionally time the run in segments and report the fastest one as well: on a shared host
   // (virtual machines) the fastest segment is the least disturbed estimate of the code's speed.
   double best_segment = 0;
-  const std::uint64_t seg = std::max<std::uint64_t>(1, o.steps / std::max<std::uint64_t>(1, o.segments));
+  const std::uint64_t seg =
+      std::max<std::uint64_t>(1, o.steps / std::max<std::uint64_t>(1, o.segments));
   for (std::uint64_t done = 0; done < o.steps; done += seg) {
     const auto ts = std::chrono::steady_clock::now();
     const std::uint64_t k = std::min(seg, o.steps - done);
@@ -285,8 +286,7 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
   auto pct = [&](double x) { return 100.0 * x / loop; };
   std::printf("# gdem shear_throughput: N = %zu, phi = %.4f, erate = %.4g, mu = %.3g, skin = %.3g, "
               "dt = %.7g (0.02 tc), hooke, %s, %s, %u thread(s), sort every %zu builds\n",
-              n, phi, o.erate, o.mu, o.skin, cal.dt, Nb::name, Ens::name, o.threads,
-              o.sort_every);
+              n, phi, o.erate, o.mu, o.skin, cal.dt, Nb::name, Ens::name, o.threads, o.sort_every);
   if constexpr (requires { nb.inner_skin(); })
     std::printf("# inner skin = %.3g: %zu inner-list refilterings (every %.1f steps), %zu pairs "
                 "in the outer list\n",
@@ -312,8 +312,7 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
       "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e best_segment=%.6e rebuilds=%zu "
       "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f cpu_pct=%.1f\n",
       n, static_cast<unsigned long long>(o.steps), loop, atom_steps, best_segment, rebuilds,
-      pct(tm.forces),
-      pct(tm.neighbour), pct(integ), pct(tm.ensemble),
+      pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
       2.0 * double(sim.contact_count()) / double(n), cpu_pct);
 }
 

@@ -59,7 +59,9 @@ void check_law_time_step(const config& c, const setup& su, T limit);
 /// Checks that need the built system (time step against the fastest mode, cutoff against the
 /// cell), done before anything is written.
 void validate_system(const config& c, const setup& su) {
-  const T cutoff = 2 * su.particles.max_radius() + (c.strategy == "verlet_list" || c.strategy == "nested_verlet_list" ? c.skin : 0.0);
+  const T cutoff =
+      2 * su.particles.max_radius() +
+      (c.strategy == "verlet_list" || c.strategy == "nested_verlet_list" ? c.skin : 0.0);
   su.cell.check_cutoff(cutoff, "neighbour.cutoff");
   const T limit = gdem::step_options<T>{}.max_dt_omega;
   try {

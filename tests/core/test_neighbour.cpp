@@ -284,7 +284,8 @@ TEST_CASE("Verlet rebuild criterion: displacement and strain budgets") {
   }
 }
 
-TEST_CASE("nested Verlet list: every touching pair of a polydisperse packing, steps and refilters") {
+TEST_CASE(
+    "nested Verlet list: every touching pair of a polydisperse packing, steps and refilters") {
   // Radii in [0.4, 0.6] and the simulation's cutoff (twice the largest radius): the inner list
   // keeps pairs closer than R_i + R_j + inner_skin, so the check is on touching pairs, every step,
   // while particles move and the cell shears; the inner list is refiltered far more often than
@@ -336,10 +337,10 @@ TEST_CASE("nested Verlet list: every touching pair of a polydisperse packing, st
 }
 
 TEST_CASE("nested Verlet list rejects an inner skin outside [0, skin]") {
-  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(0.2, 0.3), doctest::Contains("neighbour.inner_skin"),
-                       gdem::parameter_error);
-  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(0.2, -0.01), doctest::Contains("neighbour.inner_skin"),
-                       gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(0.2, 0.3),
+                       doctest::Contains("neighbour.inner_skin"), gdem::parameter_error);
+  CHECK_THROWS_WITH_AS(nested_verlet_list<double>(0.2, -0.01),
+                       doctest::Contains("neighbour.inner_skin"), gdem::parameter_error);
   CHECK_THROWS_WITH_AS(nested_verlet_list<double>(-0.1, 0.0), doctest::Contains("neighbour.skin"),
                        gdem::parameter_error);
 }

@@ -106,8 +106,8 @@ auto sheared_with(const Law& law, const Nb& nb) {
 
 } // namespace
 
-TEST_CASE_TEMPLATE("vectorised contact batches equal the per-contact path", Law, gdem::hooke<double>,
-                   gdem::hertz_mindlin<double>, gdem::frictionless<double>) {
+TEST_CASE_TEMPLATE("vectorised contact batches equal the per-contact path", Law,
+                   gdem::hooke<double>, gdem::hertz_mindlin<double>, gdem::frictionless<double>) {
   const Law law = friction_law<Law>();
   const per_contact<Law> scalar_law(law.parameters());
   auto a = sheared_with(law, gdem::verlet_list<double>(0.2));
@@ -121,7 +121,8 @@ TEST_CASE_TEMPLATE("vectorised contact batches equal the per-contact path", Law,
   for (std::size_t i = 0; i < a.state().size(); ++i) {
     df = std::max(df, (a.state().f[i] - b.state().f[i]).norm());
     fscale = std::max(fscale, a.state().f[i].norm());
-    dv = std::max(dv, (a.state().w[i] - b.state().w[i]).norm() + (a.state().v[i] - b.state().v[i]).norm());
+    dv = std::max(dv, (a.state().w[i] - b.state().w[i]).norm() +
+                          (a.state().v[i] - b.state().v[i]).norm());
     vscale = std::max(vscale, a.state().v[i].norm());
   }
   CHECK(df <= 1e-12 * fscale);

@@ -82,14 +82,13 @@ concept contact_law = requires(const C& law, const contact_geometry<typename C::
 /// evaluate() must be the same computation (detail::evaluate_one does that). Other laws are
 /// evaluated one contact at a time.
 template <class C>
-concept lane_contact_law =
-    contact_law<C> &&
+concept lane_contact_law = contact_law<C> &&
     (std::same_as<typename C::history_type, vec3<typename C::scalar_type>> ||
-     std::same_as<typename C::history_type, no_history>) &&
-    requires(const C& law, contact_lane<typename C::scalar_type>& c,
-             typename C::scalar_type dt) {
-      { law.evaluate_lane(c, dt) } -> std::same_as<void>;
-    };
+     std::same_as<typename C::history_type,
+                  no_history>)&&requires(const C& law, contact_lane<typename C::scalar_type>& c,
+                                         typename C::scalar_type dt) {
+  { law.evaluate_lane(c, dt) } -> std::same_as<void>;
+};
 
 /// Lever arms of the tangential force (THEORY.md section 2).
 enum class lever_arm {
@@ -117,14 +116,14 @@ GDEM_ALWAYS_INLINE constexpr void lever_arms(const contact_geometry<T>& g, lever
 ///   f_t = -kt u - damp_t v_t;  if |f_t| > cap: f_t <- cap f_t/|f_t|, u = -(f_t + damp_t v_t)/kt
 /// (`inv_kt` = 1/kt, or 0 when kt = 0, which then leaves u = 0 when sliding). The sliding test is
 /// written as selects, which the compiler turns into blends in a batch loop (with
-/// -fno-trapping-math, which gdem::gdem sets; see docs/performance.md) and into a branch here. Writes the history, the total
-/// force on i (F_n n + f_t, with c.fn already set) and the torques -l n x f_t.
+/// -fno-trapping-math, which gdem::gdem sets; see docs/performance.md) and into a branch here.
+/// Writes the history, the total force on i (F_n n + f_t, with c.fn already set) and the torques -l
+/// n x f_t.
 template <scalar T>
-GDEM_ALWAYS_INLINE void cundall_strack(contact_lane<T>& c, T vn, T li, T lj, T dt, T kt,
-                                       T inv_kt, T damp_t, T cap) noexcept {
+GDEM_ALWAYS_INLINE void cundall_strack(contact_lane<T>& c, T vn, T li, T lj, T dt, T kt, T inv_kt,
+                                       T damp_t, T cap) noexcept {
   const T nx = c.nx, ny = c.ny, nz = c.nz;
-  const T wx = li * c.wix + lj * c.wjx, wy = li * c.wiy + lj * c.wjy,
-          wz = li * c.wiz + lj * c.wjz;
+  const T wx = li * c.wix + lj * c.wjx, wy = li * c.wiy + lj * c.wjy, wz = li * c.wiz + lj * c.wjz;
   const T vtx = c.vx - vn * nx - (wy * nz - wz * ny);
   const T vty = c.vy - vn * ny - (wz * nx - wx * nz);
   const T vtz = c.vz - vn * nz - (wx * ny - wy * nx);

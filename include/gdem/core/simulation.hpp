@@ -207,8 +207,8 @@ public:
         }
         const T dsx = g00 * vx + g01 * vy + g02 * vz, dsy = g11 * vy + g12 * vz, dsz = g22 * vz;
         ds2max = std::max(ds2max, dsx * dsx + dsy * dsy + dsz * dsz);
-        const vec3<T> sn =
-            triclinic_cell<T>::wrap(vec3<T>(s[3 * i] + dsx, s[3 * i + 1] + dsy, s[3 * i + 2] + dsz));
+        const vec3<T> sn = triclinic_cell<T>::wrap(
+            vec3<T>(s[3 * i] + dsx, s[3 * i + 1] + dsy, s[3 * i + 2] + dsz));
         s[3 * i] = sn[0];
         s[3 * i + 1] = sn[1];
         s[3 * i + 2] = sn[2];
@@ -673,7 +673,7 @@ private:
 
   /// Ask the neighbour strategy for the list; remap histories by id after a rebuild.
   void update_pairs() {
-    if constexpr (requires(Neighbour& nb, T ds) { nb.note_motion(ds); }) {
+    if constexpr (requires(Neighbour & nb, T ds) { nb.note_motion(ds); }) {
       if (motion_noted_) {
         T m = 0;
         for (const T x : motion_)

@@ -48,7 +48,7 @@ public:
     if (budget <= T(0))
       return true;
     if (T(2) * drift_ <= budget)
-      return false; // the declared motion alone proves the list valid
+      return false;                             // the declared motion alone proves the list valid
     const T limit2 = T(0.25) * budget * budget; // 2 max|d| > budget  <=>  max|d|^2 > budget^2/4
     // Branch-free test over all particles (an integer OR reduction vectorises; a floating-point
     // maximum would not without -ffinite-math-only), compared once.
@@ -58,7 +58,8 @@ public:
     const T* s0 = s_.data()->data();
     unsigned any = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
-      T x = s[3 * i] - s0[3 * i], y = s[3 * i + 1] - s0[3 * i + 1], z = s[3 * i + 2] - s0[3 * i + 2];
+      T x = s[3 * i] - s0[3 * i], y = s[3 * i + 1] - s0[3 * i + 1],
+        z = s[3 * i + 2] - s0[3 * i + 2];
       x -= detail::round_small(x);
       y -= detail::round_small(y);
       z -= detail::round_small(z);
