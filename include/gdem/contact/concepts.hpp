@@ -194,6 +194,38 @@ GDEM_ALWAYS_INLINE contact_lane<T> make_lane(const contact_geometry<T>& g, const
   return c;
 }
 
+/// The geometry of a lane (for a law evaluated one contact at a time).
+template <scalar T>
+GDEM_ALWAYS_INLINE contact_geometry<T> geometry_of(const contact_lane<T>& c) noexcept {
+  contact_geometry<T> g;
+  g.n = vec3<T>(c.nx, c.ny, c.nz);
+  g.dist = c.dist;
+  g.delta = c.delta;
+  g.ri = c.ri;
+  g.rj = c.rj;
+  g.inv_rsum = c.inv_rsum;
+  g.meff = c.meff;
+  g.vij = vec3<T>(c.vx, c.vy, c.vz);
+  g.wi = vec3<T>(c.wix, c.wiy, c.wiz);
+  g.wj = vec3<T>(c.wjx, c.wjy, c.wjz);
+  return g;
+}
+
+/// Copy a one-contact result into a lane's result fields.
+template <scalar T>
+GDEM_ALWAYS_INLINE void set_result(contact_lane<T>& c, const contact_result<T>& r) noexcept {
+  c.fx = r.force_i[0];
+  c.fy = r.force_i[1];
+  c.fz = r.force_i[2];
+  c.tix = r.torque_i[0];
+  c.tiy = r.torque_i[1];
+  c.tiz = r.torque_i[2];
+  c.tjx = r.torque_j[0];
+  c.tjy = r.torque_j[1];
+  c.tjz = r.torque_j[2];
+  c.fn = r.normal_force;
+}
+
 /// evaluate() of a lane law: one lane, the history written back.
 template <class Law, class H>
 GDEM_ALWAYS_INLINE contact_result<typename Law::scalar_type>

@@ -866,28 +866,7 @@ private:
             s.uz[q] = c.uz;
           }
         } else {
-          contact_geometry<T> g;
-          g.n = vec3<T>(c.nx, c.ny, c.nz);
-          g.dist = c.dist;
-          g.delta = c.delta;
-          g.ri = c.ri;
-          g.rj = c.rj;
-          g.inv_rsum = c.inv_rsum;
-          g.meff = c.meff;
-          g.vij = vec3<T>(c.vx, c.vy, c.vz);
-          g.wi = vec3<T>(c.wix, c.wiy, c.wiz);
-          g.wj = vec3<T>(c.wjx, c.wjy, c.wjz);
-          const contact_result<T> res = law_.evaluate(g, s.h[q], history_dt);
-          c.fx = res.force_i[0];
-          c.fy = res.force_i[1];
-          c.fz = res.force_i[2];
-          c.tix = res.torque_i[0];
-          c.tiy = res.torque_i[1];
-          c.tiz = res.torque_i[2];
-          c.tjx = res.torque_j[0];
-          c.tjy = res.torque_j[1];
-          c.tjz = res.torque_j[2];
-          c.fn = res.normal_force;
+          detail::set_result(c, law_.evaluate(detail::geometry_of(c), s.h[q], history_dt));
         }
         s.fx[q] = c.fx;
         s.fy[q] = c.fy;
