@@ -344,3 +344,46 @@ TEST_CASE("nested Verlet list rejects an inner skin outside [0, skin]") {
   CHECK_THROWS_WITH_AS(nested_verlet_list<double>(-0.1, 0.0), doctest::Contains("neighbour.skin"),
                        gdem::parameter_error);
 }
+
+TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only skips the test", S,
+                   verlet_list<double>, nested_verlet_list<double>) {
+  // The same moving, shearing system driven twice: once with note_motion(max reduced step) before
+  // every update (as the simulation does), once without. The bound only lets exceeded() return
+  // early when the exact test would also say "valid", so both see the same lists at every step.
+  std::mt19937_64 g(21);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const double cutoff = 1.1, dt = 0.05;
+  gdem::triclinic_cell<double> cell(7.0, 6.5, 6.8);
+  auto p = random_points(g, 250);
+  for (auto& r : p.radius)
+    r = 0.5 * cutoff;
+  std::vector<vec3> v(p.size());
+  for (auto& vi : v)
+    vi = 0.04 * vec3(gauss(g), gauss(g), gauss(g));
+  S with = make_strategy<S>(), without = make_strategy<S>();
+  gdem::pair_vector la, lb;
+  std::size_t steps_with_rebuild = 0;
+  double ds_max = 0;
+  for (int k = 0; k < 300; ++k) {
+    if (k > 0)
+      with.note_motion(ds_max);
+    const bool ra = with.update(p, cell, cutoff, k == 0, la);
+    const bool rb = without.update(p, cell, cutoff, k == 0, lb);
+    CHECK(ra == rb);
+    steps_with_rebuild += ra ? 1 : 0;
+    if (ra)
+      CHECK(la == lb);
+    ds_max = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const vec3 ds = dt * (cell.h_inv() * v[i]);
+      ds_max = std::max(ds_max, ds.norm());
+      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + ds);
+    }
+    mat3 h = cell.h();
+    h(0, 1) += 0.001 * h(1, 1);
+    cell.set_h(h);
+  }
+  CHECK(with.rebuild_count() == without.rebuild_count());
+  CHECK(steps_with_rebuild > 3);
+  CHECK(steps_with_rebuild < 150); // most steps reuse the list
+}
