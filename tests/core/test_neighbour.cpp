@@ -54,6 +54,24 @@ gdem::particles<double> random_points(std::mt19937_64& g, std::size_t n) {
   return p;
 }
 
+/// N random points whose radii are half the cutoff, so that "touching" and "closer than the
+/// cutoff" are the same pairs for every strategy (the nested list uses the radii).
+gdem::particles<double> points_with_reach(std::mt19937_64& g, std::size_t n, double cutoff) {
+  auto p = random_points(g, n);
+  for (auto& r : p.radius)
+    r = 0.5 * cutoff;
+  return p;
+}
+
+/// Random peculiar velocities, Gaussian components of standard deviation `sigma`.
+std::vector<vec3> gaussian_velocities(std::mt19937_64& g, std::size_t n, double sigma) {
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::vector<vec3> v(n);
+  for (auto& vi : v)
+    vi = sigma * vec3(gauss(g), gauss(g), gauss(g));
+  return v;
+}
+
 /// Update `list` (kept by the caller: a strategy writes it only when it rebuilds) and return its
 /// pairs closer than the cutoff as id pairs, after checking it is a half list (each pair once,
 /// i != j) whose pairs lie within cutoff + skin when just built.
@@ -99,9 +117,7 @@ TEST_CASE_TEMPLATE("every neighbour strategy finds exactly the all-pairs set wit
     const auto n = static_cast<std::size_t>(std::clamp(1.2 * cell.volume(), 20.0, 280.0));
     const double cutoff = (0.5 + (0.999 * (half_width - skin) - 0.5) * u(g));
     REQUIRE_NOTHROW(cell.check_cutoff(cutoff + skin));
-    auto p = random_points(g, n);
-    for (auto& r : p.radius)
-      r = 0.5 * cutoff; // touching <=> closer than the cutoff (the nested list uses the radii)
+    const auto p = points_with_reach(g, n, cutoff);
     const auto reference = brute_force_pairs(p, cell, cutoff);
     gdem::pair_vector list;
     const auto found = listed_pairs(strategy, p, cell, cutoff, true, list);
@@ -164,18 +180,13 @@ TEST_CASE_TEMPLATE("Verlet lists never miss a contact while particles move and t
   // length (list rebuilt on flips). Every step the list, filtered by the true cutoff, must equal
   // the all-pairs set.
   std::mt19937_64 g(5);
-  std::normal_distribution<double> gauss(0.0, 1.0);
   const double cutoff = 1.1, skin = 0.3, dt = 0.05;
   mat3 h0 = mat3::Zero();
   h0.diagonal() << 6.5, 6.0, 6.2;
   h0(0, 1) = 2.8;
   gdem::triclinic_cell<double> cell(h0);
-  auto p = random_points(g, 200);
-  for (auto& r : p.radius)
-    r = 0.5 * cutoff;
-  std::vector<vec3> v(p.size());
-  for (auto& vi : v)
-    vi = 0.1 * vec3(gauss(g), gauss(g), gauss(g));
+  auto p = points_with_reach(g, 200, cutoff);
+  const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.1);
   mat3 l = mat3::Zero();
   l(0, 1) = 0.6;
   l(0, 2) = -0.2;
@@ -291,7 +302,6 @@ TEST_CASE(
   // while particles move and the cell shears; the inner list is refiltered far more often than
   // the outer one is rebuilt, and much shorter than it.
   std::mt19937_64 g(77);
-  std::normal_distribution<double> gauss(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   const double skin = 0.3, inner = 0.04, dt = 0.05;
   gdem::triclinic_cell<double> cell(7.0, 7.5, 7.2);
@@ -299,9 +309,7 @@ TEST_CASE(
   for (auto& r : p.radius)
     r = 0.4 + 0.2 * u(g);
   const double cutoff = 2.0 * p.max_radius();
-  std::vector<vec3> v(p.size());
-  for (auto& vi : v)
-    vi = 0.05 * vec3(gauss(g), gauss(g), gauss(g));
+  const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.05);
   nested_verlet_list<double> nl(skin, inner);
   gdem::pair_vector list;
   std::size_t missing = 0, checked = 0, inner_sum = 0, outer_sum = 0;
@@ -351,15 +359,10 @@ TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only sk
   // every update (as the simulation does), once without. The bound only lets exceeded() return
   // early when the exact test would also say "valid", so both see the same lists at every step.
   std::mt19937_64 g(21);
-  std::normal_distribution<double> gauss(0.0, 1.0);
   const double cutoff = 1.1, dt = 0.05;
   gdem::triclinic_cell<double> cell(7.0, 6.5, 6.8);
-  auto p = random_points(g, 250);
-  for (auto& r : p.radius)
-    r = 0.5 * cutoff;
-  std::vector<vec3> v(p.size());
-  for (auto& vi : v)
-    vi = 0.04 * vec3(gauss(g), gauss(g), gauss(g));
+  auto p = points_with_reach(g, 250, cutoff);
+  const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.04);
   S with = make_strategy<S>(), without = make_strategy<S>();
   gdem::pair_vector la, lb;
   std::size_t steps_with_rebuild = 0;

@@ -97,18 +97,6 @@ enum class lever_arm {
 };
 
 namespace detail {
-template <scalar T>
-GDEM_ALWAYS_INLINE constexpr void lever_arms(const contact_geometry<T>& g, lever_arm mode, T& li,
-                                             T& lj) noexcept {
-  if (mode == lever_arm::proportional) {
-    const T inv = g.dist * g.inv_rsum;
-    li = g.ri * inv;
-    lj = g.rj * inv;
-  } else {
-    li = g.ri;
-    lj = g.rj;
-  }
-}
 
 /// The Cundall–Strack tangential spring shared by hooke and hertz_mindlin (THEORY.md section 2),
 /// on one lane, in scalars:
