@@ -266,16 +266,23 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
   const auto t0 = std::chrono::steady_clock::now();
   // Optionally time the run in segments and report the fastest one as well: on a shared host
   // (virtual machines) the fastest segment is the least disturbed estimate of the code's speed.
-  double best_segment = 0;
+  // The mean contact number over the timed steps sets the work per particle-step (a snapshot of
+  // Z swings widely near this state point), so it is reported with the speed.
+  double best_segment = 0, contact_sum = 0;
   const std::uint64_t seg =
       std::max<std::uint64_t>(1, o.steps / std::max<std::uint64_t>(1, o.segments));
   for (std::uint64_t done = 0; done < o.steps; done += seg) {
     const auto ts = std::chrono::steady_clock::now();
     const std::uint64_t k = std::min(seg, o.steps - done);
-    sim.run(k);
+    for (std::uint64_t q = 0; q < k; ++q) {
+      sim.step();
+      contact_sum += double(sim.contact_count());
+    }
     best_segment = std::max(best_segment, double(n) * double(k) / seconds_since(ts));
   }
   const double loop = seconds_since(t0);
+  const double z_mean =
+      2.0 * contact_sum / (double(n) * double(std::max<std::uint64_t>(1, o.steps)));
   // CPU use as LAMMPS reports it: below 100% means the process was descheduled (shared machine).
   const double cpu_pct = 100.0 * double(std::clock() - c0) / CLOCKS_PER_SEC / loop;
   const auto& tm = sim.timings();
@@ -304,16 +311,18 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
               sim.flip_count() - flips0, sim.pairs().size(), sim.contact_count(),
               2.0 * double(sim.contact_count()) / double(n), sim.pressure(),
               -sim.stress()(0, 1) / sim.pressure());
+  std::printf("mean Z over the timed steps = %.3f\n", z_mean);
   std::printf("time split (%% of loop): forces %.2f  neighbour %.2f  integration %.2f  "
               "ensemble+stress %.2f  untimed %.2f\n",
               pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
               pct(loop - tm.total));
   std::printf(
       "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e best_segment=%.6e rebuilds=%zu "
-      "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f cpu_pct=%.1f\n",
+      "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f Z_mean=%.3f "
+      "cpu_pct=%.1f\n",
       n, static_cast<unsigned long long>(o.steps), loop, atom_steps, best_segment, rebuilds,
       pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
-      2.0 * double(sim.contact_count()) / double(n), cpu_pct);
+      2.0 * double(sim.contact_count()) / double(n), z_mean, cpu_pct);
 }
 
 template <class Ens>

@@ -590,6 +590,10 @@ private:
   };
   /// Scratch of one kernel batch (see accumulate): structure of arrays, one lane per contact.
   static constexpr std::size_t batch_size = 64;
+  static constexpr std::size_t prefetch_ahead = 16; ///< pairs ahead for the position prefetch
+  /// Prefetch partners' records when the arrays the kernel gathers from exceed this size
+  /// (measured: no gain at 2.7e4 particles, 3.1 MB; -25% time at 1.25e5; +4% cost at 1e3).
+  static constexpr std::size_t prefetch_bytes = std::size_t(3) << 20;
   struct kernel_batch {
     static constexpr std::size_t B = batch_size;
     alignas(64) T rx[B], ry[B], rz[B], d2[B], ri[B], rj[B], mi[B], mj[B];
@@ -764,10 +768,24 @@ private:
     constexpr bool vec_history = std::same_as<typename Law::history_type, vec3<T>>;
     std::size_t k = row_[r0];
     const std::size_t k_end = row_[r1];
+    const bool prefetch =
+        n * (sizeof(packed) + sizeof(kinematics) + 6 * sizeof(T)) > prefetch_bytes;
     while (k < k_end) {
       // 1. Distances; touching pairs to the batch.
       std::size_t m = 0;
       for (; k < k_end && m < batch_size; ++k) {
+        // The partners are scattered over a window of the particle arrays that outgrows the
+        // caches for large systems: fetch the pair's records for the gather and scatter below
+        // while the distances are computed, and the positions of a pair further down the list.
+        // (Small systems stay in cache, where the hints only cost instructions.)
+        if (prefetch) {
+          const std::uint32_t jn = pr[std::min(k + prefetch_ahead, k_end - 1)].j;
+          GDEM_PREFETCH(&sr[jn], 0);
+          GDEM_PREFETCH(&kv[pr[k].j], 0);
+          GDEM_PREFETCH(&f[pr[k].j], 1);
+          if constexpr (Law::needs_spin)
+            GDEM_PREFETCH(&tq[pr[k].j], 1);
+        }
         const packed& a = sr[pr[k].i];
         const packed& b = sr[pr[k].j];
         T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;

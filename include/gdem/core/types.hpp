@@ -22,6 +22,13 @@
 #define GDEM_ALWAYS_INLINE inline
 #endif
 
+/// Hint that *addr will be read (rw = 0) or written (rw = 1) soon; no effect on results.
+#if defined(__GNUC__) || defined(__clang__)
+#define GDEM_PREFETCH(addr, rw) __builtin_prefetch((addr), (rw), 3)
+#else
+#define GDEM_PREFETCH(addr, rw) ((void)(addr))
+#endif
+
 namespace gdem {
 
 template <class T = double>
