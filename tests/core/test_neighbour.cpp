@@ -11,7 +11,9 @@
 
 #include <doctest/doctest.h>
 
+#include <limits>
 #include <random>
+#include <set>
 
 using namespace gdem_test;
 using gdem::all_pairs;
@@ -389,4 +391,59 @@ TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only sk
   CHECK(with.rebuild_count() == without.rebuild_count());
   CHECK(steps_with_rebuild > 3);
   CHECK(steps_with_rebuild < 150); // most steps reuse the list
+}
+
+TEST_CASE("nested Verlet list: refiltered pairs keep their slots; threads give the same lists") {
+  // previous_slots() after a refiltering names, for each new pair, the slot it had in the
+  // previous inner list (the simulation moves histories by it); after an outer build it is null.
+  // With two threads the refiltering is split over the outer list: the lists must be identical.
+  std::mt19937_64 g(5);
+  const double cutoff = 1.0, dt = 0.04;
+  gdem::triclinic_cell<double> cell(14.5, 14.0, 14.8);
+  auto p = points_with_reach(g, 3600, cutoff);
+  const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.05);
+  nested_verlet_list<double> one(0.3, 0.05), two(0.3, 0.05);
+  two.set_threads(2);
+  gdem::pair_vector l1, l2, previous;
+  std::size_t refilters_checked = 0, kept = 0, fresh = 0;
+  for (int k = 0; k < 80; ++k) {
+    const std::size_t builds = one.rebuild_count();
+    const bool r1 = one.update(p, cell, cutoff, k == 0, l1);
+    const bool r2 = two.update(p, cell, cutoff, k == 0, l2);
+    REQUIRE(r1 == r2);
+    if (r1) {
+      CHECK(l1 == l2);
+      const auto* slots = one.previous_slots();
+      CHECK((slots == nullptr) == (two.previous_slots() == nullptr));
+      CHECK((slots == nullptr) == (one.rebuild_count() != builds)); // null after outer builds
+      if (slots != nullptr) {
+        REQUIRE(slots->size() == l1.size());
+        std::set<std::pair<std::uint32_t, std::uint32_t>> before;
+        for (const auto& pr : previous)
+          before.insert({pr.i, pr.j});
+        bool ok = true;
+        for (std::size_t q = 0; q < l1.size(); ++q) {
+          const std::uint32_t s = (*slots)[q];
+          if (s == std::numeric_limits<std::uint32_t>::max()) {
+            ok = ok && before.count({l1[q].i, l1[q].j}) == 0; // really new
+            ++fresh;
+          } else {
+            ok = ok && s < previous.size() && previous[s] == l1[q];
+            ++kept;
+          }
+        }
+        CHECK(ok);
+        ++refilters_checked;
+      }
+      previous = l1;
+    }
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
+  }
+  INFO("refilters checked ", refilters_checked, ", kept ", kept, ", new ", fresh, ", outer pairs ",
+       one.outer_pairs().size());
+  CHECK(one.outer_pairs().size() >= 16384); // large enough for the threaded refiltering
+  CHECK(refilters_checked >= 3);
+  CHECK(kept > 10 * fresh);
+  CHECK(fresh > 0);
 }

@@ -12,6 +12,7 @@
 #include "gdem/contact/concepts.hpp"
 #include "gdem/neighbour/concepts.hpp"
 
+#include <cstdint>
 #include <vector>
 
 namespace gdem {
@@ -79,6 +80,21 @@ public:
     }
   }
 
+  /// Histories of a new list whose pair k was pair from[k] of the previous list (same
+  /// orientation), or is new (from[k] >= the previous size: zero). For strategies that know
+  /// where their pairs were (a nested list's refiltering): O(pairs), no id lookups.
+  void remap(const std::vector<std::uint32_t>& from) {
+    if constexpr (Law::has_history) {
+      remapped_.resize(from.size());
+      const std::size_t old = h_.size();
+      for (std::size_t k = 0; k < from.size(); ++k)
+        remapped_[k] = from[k] < old ? h_[from[k]] : zero();
+      h_.swap(remapped_);
+    } else {
+      h_.assign(from.size(), zero());
+    }
+  }
+
   /// Number of pairs with an active history.
   [[nodiscard]] std::size_t active_count() const {
     std::size_t n = 0;
@@ -99,7 +115,7 @@ private:
   std::vector<history_type> h_;
   std::vector<std::size_t> start_;
   std::vector<particle_id> partner_;
-  std::vector<history_type> saved_;
+  std::vector<history_type> saved_, remapped_;
   bool have_saved_ = false;
 };
 

@@ -112,6 +112,8 @@ public:
       : p_(std::move(p)), cell_(std::move(cell)), law_(std::move(law)), ens_(std::move(ens)),
         nb_(std::move(nb)), opt_(opt) {
     validate();
+    if constexpr (requires(Neighbour & nb, unsigned t) { nb.set_threads(t); })
+      nb_.set_threads(opt_.threads);
     builds_since_sort_ = opt_.sort_every > 0 ? opt_.sort_every - 1 : 0;
     for (auto& x : p_.s)
       x = triclinic_cell<T>::wrap(x);
@@ -179,8 +181,8 @@ public:
       T* v = p_.v.data()->data();
       T* w = p_.w.data()->data();
       T* s = p_.s.data()->data();
-      const T* f = p_.f.data()->data();
-      const T* tq = p_.torque.data()->data();
+      T* f = p_.f.data()->data();
+      T* tq = p_.torque.data()->data();
       for (std::size_t i = i0; i < i1; ++i) {
         T vx = v[3 * i], vy = v[3 * i + 1], vz = v[3 * i + 2];
         if (moving) { // the thermostat-free scaling exp(-(L + ...) dt/2), upper triangular
@@ -192,6 +194,7 @@ public:
         vx += hm * f[3 * i];
         vy += hm * f[3 * i + 1];
         vz += hm * f[3 * i + 2];
+        f[3 * i] = f[3 * i + 1] = f[3 * i + 2] = T(0); // the force pass accumulates into zeros
         v[3 * i] = vx;
         v[3 * i + 1] = vy;
         v[3 * i + 2] = vz;
@@ -201,6 +204,7 @@ public:
           wx += hi * tq[3 * i];
           wy += hi * tq[3 * i + 1];
           wz += hi * tq[3 * i + 2];
+          tq[3 * i] = tq[3 * i + 1] = tq[3 * i + 2] = T(0);
           w[3 * i] = wx;
           w[3 * i + 1] = wy;
           w[3 * i + 2] = wz;
@@ -219,52 +223,25 @@ public:
     });
     mirrors_fresh_ = true;
     motion_noted_ = true;
+    forces_zeroed_ = true;
+    if constexpr (!Law::needs_spin)
+      for (auto& x : p_.torque) // untouched by the pass above (and by the force pass)
+        x.setZero();
     if (moving) {
       cell_.set_h(h_new);
       if (opt_.flips && cell_.needs_flip(opt_.flip_threshold))
         flip();
     }
-    compute_forces();
     // The second half kick; for ensembles that read the stress it also sums the kinetic tensor
-    // sum m v' (x) v' (six components, per thread, reduced in thread order).
+    // sum m v' (x) v' (six components, per thread, reduced in thread order). One thread applies
+    // it inside the force pass to each particle as soon as its force is complete (bitwise the
+    // same arithmetic and order as a separate pass, while the particle is still in cache).
+    const kick_coefficients kc{h, moving, s00, s01, s02, s11, s12, s22};
     kinetic_parts_.assign(6 * static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
-    for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
-      T* v = p_.v.data()->data();
-      T* w = p_.w.data()->data();
-      const T* f = p_.f.data()->data();
-      const T* tq = p_.torque.data()->data();
-      T kxx = 0, kxy = 0, kxz = 0, kyy = 0, kyz = 0, kzz = 0;
-      for (std::size_t i = i0; i < i1; ++i) {
-        const T hm = h * p_.inv_mass[i];
-        T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
-          vz = v[3 * i + 2] + hm * f[3 * i + 2];
-        if (moving) {
-          vx = s00 * vx + s01 * vy + s02 * vz;
-          vy = s11 * vy + s12 * vz;
-          vz = s22 * vz;
-        }
-        v[3 * i] = vx;
-        v[3 * i + 1] = vy;
-        v[3 * i + 2] = vz;
-        if constexpr (ensemble_uses_stress()) {
-          const T m = p_.mass[i];
-          kxx += m * vx * vx;
-          kxy += m * vx * vy;
-          kxz += m * vx * vz;
-          kyy += m * vy * vy;
-          kyz += m * vy * vz;
-          kzz += m * vz * vz;
-        }
-        if constexpr (Law::needs_spin) {
-          const T hi = h * p_.inv_inertia[i];
-          w[3 * i] += hi * tq[3 * i];
-          w[3 * i + 1] += hi * tq[3 * i + 1];
-          w[3 * i + 2] += hi * tq[3 * i + 2];
-        }
-      }
-      T* k = &kinetic_parts_[6 * thread];
-      k[0] = kxx, k[1] = kxy, k[2] = kxz, k[3] = kyy, k[4] = kyz, k[5] = kzz;
-    });
+    if (!compute_forces(opt_.dt, &kc))
+      for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
+        end_kick(i0, i1, kc, &kinetic_parts_[6 * thread]);
+      });
     kinetic_fresh_ = ensemble_uses_stress();
     {
       const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
@@ -311,6 +288,7 @@ public:
     p_.permute(order);
     for (auto& pr : pairs_)
       pr = {slot[pr.i], slot[pr.j]};
+    list_in_strategy_order_ = false;
     force_rebuild_ = true;
     mirrors_fresh_ = false;
   }
@@ -319,7 +297,62 @@ public:
   /// `history_dt` is the time over which tangential springs advance (the step; 0 freezes them,
   /// as the Boost.odeint adaptor needs).
   void compute_forces() { compute_forces(opt_.dt); }
-  void compute_forces(T history_dt) {
+  void compute_forces(T history_dt) { compute_forces(history_dt, nullptr); }
+
+private:
+  /// Coefficients of the end-of-step half kick v' <- S (v' + h f/m), w += h t/I (S upper
+  /// triangular; identity unless the cell moves).
+  struct kick_coefficients {
+    T h;
+    bool moving;
+    T s00, s01, s02, s11, s12, s22;
+  };
+  /// The end-of-step half kick of particles [i0, i1); adds sum m v' (x) v' to k[0..5] (xx, xy,
+  /// xz, yy, yz, zz) for the ensembles that read the stress.
+  void end_kick(std::size_t i0, std::size_t i1, const kick_coefficients& c, T* k) {
+    T* v = p_.v.data()->data();
+    T* w = p_.w.data()->data();
+    const T* f = p_.f.data()->data();
+    const T* tq = p_.torque.data()->data();
+    const T h = c.h;
+    T kxx = 0, kxy = 0, kxz = 0, kyy = 0, kyz = 0, kzz = 0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      const T hm = h * p_.inv_mass[i];
+      T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
+        vz = v[3 * i + 2] + hm * f[3 * i + 2];
+      if (c.moving) {
+        vx = c.s00 * vx + c.s01 * vy + c.s02 * vz;
+        vy = c.s11 * vy + c.s12 * vz;
+        vz = c.s22 * vz;
+      }
+      v[3 * i] = vx;
+      v[3 * i + 1] = vy;
+      v[3 * i + 2] = vz;
+      if constexpr (ensemble_uses_stress()) {
+        const T m = p_.mass[i];
+        kxx += m * vx * vx;
+        kxy += m * vx * vy;
+        kxz += m * vx * vz;
+        kyy += m * vy * vy;
+        kyz += m * vy * vz;
+        kzz += m * vz * vz;
+      }
+      if constexpr (Law::needs_spin) {
+        const T hi = h * p_.inv_inertia[i];
+        w[3 * i] += hi * tq[3 * i];
+        w[3 * i + 1] += hi * tq[3 * i + 1];
+        w[3 * i + 2] += hi * tq[3 * i + 2];
+      }
+    }
+    if constexpr (ensemble_uses_stress()) {
+      k[0] += kxx, k[1] += kxy, k[2] += kxz, k[3] += kyy, k[4] += kyz, k[5] += kzz;
+    }
+  }
+
+  /// The force pass; with `kick`, it also applies the end-of-step kick to each particle once its
+  /// force is complete and returns true (threads: after their deferred forces; one thread: as
+  /// the rows are done, which needs every list pair to have i < j, else it returns false).
+  bool compute_forces(T history_dt, const kick_coefficients* kick) {
     {
       const detail::scoped_timer t_nb(timer(&step_timings::neighbour));
       update_pairs();
@@ -340,14 +373,22 @@ public:
     if (!mirrors_fresh_)
       pack_positions();
     mirrors_fresh_ = false; // step() sets it after refreshing them in its drift pass
+    const bool zeroed = forces_zeroed_;
+    forces_zeroed_ = false;
     const int nt = threads_for(pairs_.size());
     if (nt <= 1) {
       pair_totals tot;
-      accumulate(0, n, p_.f.data(), p_.torque.data(), true, history_dt, tot, contact_buffer_);
+      const bool fuse = kick != nullptr && rows_ordered_;
+      T* k = kinetic_parts_.data();
+      accumulate(0, n, p_.f.data(), p_.torque.data(), !zeroed, history_dt, tot, contact_buffer_, 0,
+                 std::size_t(-1), nullptr, [&](std::size_t i0, std::size_t i1) {
+                   if (fuse)
+                     end_kick(i0, i1, *kick, k);
+                 });
       virial_ = tot.virial;
       contacts_ = tot.touching;
       force_bearing_ = tot.bearing;
-      return;
+      return fuse;
     }
     // Deterministic threads: thread t owns the particles [n t/nt, n (t+1)/nt) (the static
     // partition of the particle loops) and the list rows of its particles. It writes forces on
@@ -369,10 +410,11 @@ public:
       auto& b = buffers_[static_cast<std::size_t>(t)];
       const std::size_t i0 = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
       const std::size_t i1 = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
-      for (std::size_t i = i0; i < i1; ++i) {
-        p_.f[i].setZero();
-        p_.torque[i].setZero();
-      }
+      if (!zeroed)
+        for (std::size_t i = i0; i < i1; ++i) {
+          p_.f[i].setZero();
+          p_.torque[i].setZero();
+        }
       b.deferred.clear();
 #if defined(_OPENMP)
 #pragma omp barrier
@@ -388,6 +430,9 @@ public:
             p_.f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
             p_.torque[d.j] += vec3<T>(d.tx, d.ty, d.tz);
           }
+      // The thread's particles are complete: their end-of-step kick, in the same region.
+      if (kick)
+        end_kick(i0, i1, *kick, &kinetic_parts_[6 * static_cast<std::size_t>(t)]);
     }
     virial_.setZero();
     contacts_ = force_bearing_ = 0;
@@ -396,8 +441,10 @@ public:
       contacts_ += x.touching;
       force_bearing_ += x.bearing;
     }
+    return kick != nullptr;
   }
 
+public:
   /// One touching pair as seen by a sampling pass.
   struct contact_sample {
     std::uint32_t i, j;
@@ -435,6 +482,7 @@ public:
   /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
   [[nodiscard]] particles<T>& state() noexcept {
     kinetic_fresh_ = false;
+    forces_zeroed_ = false;
     return p_;
   }
   void refresh() {
@@ -688,12 +736,24 @@ private:
     motion_noted_ = false;
     rebuilt_ = nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_);
     if (rebuilt_) {
-      if (!saved_pending_)
+      // A strategy that knows where its new pairs were in its previous list (a nested list's
+      // refiltering) lets the histories move by slot; otherwise they are matched by particle id.
+      // Slots apply only while neither list was regrouped here (both in the strategy's order).
+      const std::vector<std::uint32_t>* from = nullptr;
+      if constexpr (requires(const Neighbour& nb) {
+                      { nb.previous_slots() } -> std::same_as<const std::vector<std::uint32_t>*>;
+                    })
+        from = list_in_strategy_order_ ? nb_.previous_slots() : nullptr;
+      const bool by_slot = from != nullptr && from->size() == scratch_pairs_.size() &&
+                           grouped_by_first(scratch_pairs_);
+      if (!by_slot)
         history_.save(pairs_, p_.id);
       pairs_.swap(scratch_pairs_);
-      group_pairs();
-      history_.restore(pairs_, p_.id);
-      saved_pending_ = false;
+      list_in_strategy_order_ = group_pairs();
+      if (by_slot)
+        history_.remap(*from);
+      else
+        history_.restore(pairs_, p_.id);
     }
     force_rebuild_ = false;
   }
@@ -739,10 +799,15 @@ private:
   ///   4. scatter forces and torques, write histories back, sum the virial.
   /// Reduced coordinates are wrapped into [0,1), so a reduced difference lies in (-1, 1) and its
   /// minimum image is d - round_small(d).
+  /// Default of accumulate's `finish`: nothing to do when particles' forces are complete.
+  struct no_finish {
+    void operator()(std::size_t, std::size_t) const noexcept {}
+  };
+  template <class Finish = no_finish>
   void accumulate(std::size_t r0, std::size_t r1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
                   pair_totals& tot, std::vector<kernel_batch>& scratch, std::size_t own0 = 0,
                   std::size_t own1 = std::size_t(-1),
-                  std::vector<deferred_force>* deferred = nullptr) {
+                  std::vector<deferred_force>* deferred = nullptr, Finish finish = {}) {
     const std::size_t n = p_.size();
     if (zero)
       for (std::size_t i = 0; i < n; ++i) {
@@ -768,6 +833,7 @@ private:
     constexpr bool vec_history = std::same_as<typename Law::history_type, vec3<T>>;
     std::size_t k = row_[r0];
     const std::size_t k_end = row_[r1];
+    std::size_t done = r0; // particles [r0, done) are finished
     const bool prefetch =
         n * (sizeof(packed) + sizeof(kinematics) + 6 * sizeof(T)) > prefetch_bytes;
     while (k < k_end) {
@@ -946,7 +1012,16 @@ private:
         w22 += rz * fz;
         bearing += s.fn[q] > T(0) ? 1 : 0;
       }
+      // With every pair stored as i < j in row i, the rows below the next pair's are complete,
+      // and so are the forces on the particles below it.
+      const std::size_t upto = k < k_end ? std::size_t(pr[k].i) : r1;
+      if (upto > done) {
+        finish(done, upto);
+        done = upto;
+      }
     }
+    if (r1 > done)
+      finish(done, r1);
     mat3<T> virial;
     virial << w00, w01, w02, w10, w11, w12, w20, w21, w22;
     const std::size_t m = touching;
@@ -967,19 +1042,36 @@ private:
     }
   }
 
-  /// Group the pair list by its first index (stable counting sort) and fill row_.
-  void group_pairs() {
+  static bool grouped_by_first(const pair_vector& pairs) noexcept {
+    bool grouped = true;
+    for (std::size_t k = 1; k < pairs.size(); ++k)
+      grouped = grouped && pairs[k - 1].i <= pairs[k].i;
+    return grouped;
+  }
+
+  /// Group the pair list by its first index (stable counting sort) and fill row_; returns true
+  /// if the list was grouped already (left as it is).
+  bool group_pairs() {
     const std::size_t n = p_.size();
     row_.assign(n + 1, 0);
     for (const auto& pr : pairs_)
       ++row_[pr.i + 1];
     for (std::size_t i = 0; i < n; ++i)
       row_[i + 1] += row_[i];
+    rows_ordered_ = true;
+    if (grouped_by_first(pairs_)) { // e.g. a nested list filtered from an outer list grouped by i
+      for (const auto& pr : pairs_)
+        rows_ordered_ = rows_ordered_ && pr.i < pr.j;
+      return true;
+    }
     scratch_pairs_.resize(pairs_.size());
     fill_.assign(row_.begin(), row_.end() - 1);
-    for (const auto& pr : pairs_)
+    for (const auto& pr : pairs_) {
       scratch_pairs_[fill_[pr.i]++] = pr;
+      rows_ordered_ = rows_ordered_ && pr.i < pr.j;
+    }
     pairs_.swap(scratch_pairs_);
+    return false;
   }
 
   void validate() {
@@ -1065,8 +1157,10 @@ private:
   std::vector<packed> sr_;
   std::vector<kinematics> kin_;
   std::vector<std::size_t> row_, fill_;
-  bool saved_pending_ = false;
+  bool list_in_strategy_order_ = false; ///< pairs_ is the strategy's list, not regrouped here
   bool mirrors_fresh_ = false; ///< sr_/kin_ match the particles (set by step()'s drift pass)
+  bool forces_zeroed_ = false; ///< f and torque were zeroed by step()'s drift pass
+  bool rows_ordered_ = false;  ///< every list pair has i < j (a particle's rows come last)
   std::vector<T> motion_;      ///< per thread: the largest |ds|^2 of the last drift pass
   bool motion_noted_ = false;  ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;

@@ -8,6 +8,8 @@
 // may contain more (a Verlet skin). A strategy may also provide `note_motion(ds)`: the simulation
 // then calls it before each update with a bound on every particle's reduced displacement since
 // the previous update (strategies with a displacement criterion use it to skip their O(N) test).
+// A strategy may provide `set_threads(unsigned)`: the simulation passes its thread count, and the
+// strategy's output must not depend on it.
 #pragma once
 
 #include "gdem/core/cell.hpp"

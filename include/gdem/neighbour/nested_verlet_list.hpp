@@ -23,6 +23,13 @@
 #include "gdem/neighbour/verlet_list.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace gdem {
 
@@ -58,17 +65,46 @@ public:
     const bool fresh = force || !built_ || p.size() != outer_ref_.size();
     if (!fresh && !inner_ref_.exceeded(p, c, cutoff + inner_skin_, inner_skin_))
       return false;
-    if (fresh || outer_ref_.exceeded(p, c, cutoff + skin_, skin_ - inner_skin_)) {
+    const bool outer = fresh || outer_ref_.exceeded(p, c, cutoff + skin_, skin_ - inner_skin_);
+    if (outer) {
       binning_.build_pairs(p, c, cutoff + skin_, outer_);
+      // Grouped by first index, so that every filtered inner list is too (the simulation then
+      // needs no sort at each refiltering).
+      detail::group_by_first(outer_, p.size(), scratch_, start_);
       outer_ref_.record(p, c);
       built_ = true;
       ++rebuilds_;
     }
+    inner_idx_.swap(previous_idx_);
     filter(p, c, cutoff, out);
+    // Where each new inner pair was in the previous inner list (both are subsequences of the same
+    // outer list, in its order: one merge).
+    slots_valid_ = !outer;
+    if (slots_valid_) {
+      slots_.resize(inner_idx_.size());
+      std::size_t q = 0;
+      for (std::size_t k = 0; k < inner_idx_.size(); ++k) {
+        while (q < previous_idx_.size() && previous_idx_[q] < inner_idx_[k])
+          ++q;
+        slots_[k] = q < previous_idx_.size() && previous_idx_[q] == inner_idx_[k]
+                        ? static_cast<std::uint32_t>(q)
+                        : std::numeric_limits<std::uint32_t>::max();
+      }
+    }
     inner_ref_.record(p, c);
     ++inner_rebuilds_;
     return true;
   }
+
+  /// Optional (see neighbour/concepts.hpp): after an update that refiltered the same outer list,
+  /// the slot of each pair in the previous list (or UINT32_MAX for a new pair); otherwise null.
+  [[nodiscard]] const std::vector<std::uint32_t>* previous_slots() const noexcept {
+    return slots_valid_ ? &slots_ : nullptr;
+  }
+
+  /// Optional (see neighbour/concepts.hpp): threads for the refiltering (OpenMP; the inner list
+  /// is the same for every count).
+  void set_threads(unsigned threads) noexcept { threads_ = std::max(1u, threads); }
 
   /// Outer builds (binning), forced ones included.
   [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }
@@ -81,21 +117,58 @@ public:
   [[nodiscard]] const pair_vector& outer_pairs() const noexcept { return outer_; }
 
 private:
-  void filter(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, pair_vector& out) const {
-    out.clear();
-    for (const index_pair& pr : outer_) {
-      const T reach = std::min(cutoff, p.radius[pr.i] + p.radius[pr.j]) + inner_skin_;
-      const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(p.s[pr.i], p.s[pr.j]);
-      if (c.to_real_fast(d).squaredNorm() < reach * reach)
-        out.push_back(pr);
+  /// The inner list: the outer pairs within reach, in outer order (their outer indices in
+  /// inner_idx_). With threads, each filters a contiguous part of the outer list and the parts are
+  /// joined in order (the same list).
+  void filter(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, pair_vector& out) {
+    auto keep = [&](std::size_t k0, std::size_t k1, std::vector<std::uint32_t>& o) {
+      o.clear();
+      for (std::size_t k = k0; k < k1; ++k) {
+        const index_pair pr = outer_[k];
+        const T reach = std::min(cutoff, p.radius[pr.i] + p.radius[pr.j]) + inner_skin_;
+        const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(p.s[pr.i], p.s[pr.j]);
+        if (c.to_real_fast(d).squaredNorm() < reach * reach)
+          o.push_back(static_cast<std::uint32_t>(k));
+      }
+    };
+    const std::size_t m = outer_.size();
+    bool done = false;
+#if defined(_OPENMP)
+    if (threads_ > 1 && m >= 16384) {
+      parts_.resize(threads_);
+      const auto nt = static_cast<int>(threads_);
+#pragma omp parallel num_threads(nt)
+      {
+        const auto t = static_cast<std::size_t>(omp_get_thread_num());
+        const auto w = static_cast<std::size_t>(omp_get_num_threads());
+        keep(m * t / w, m * (t + 1) / w, parts_[t]);
+        if (t == 0)
+          for (std::size_t q = w; q < parts_.size(); ++q)
+            parts_[q].clear();
+      }
+      inner_idx_.clear();
+      for (const auto& part : parts_)
+        inner_idx_.insert(inner_idx_.end(), part.begin(), part.end());
+      done = true;
     }
+#endif
+    if (!done)
+      keep(0, m, inner_idx_);
+    out.resize(inner_idx_.size());
+    for (std::size_t k = 0; k < inner_idx_.size(); ++k)
+      out[k] = outer_[inner_idx_[k]];
   }
 
   T skin_, inner_skin_;
   bool built_ = false, noted_ = false;
   detail::cell_binning<T> binning_;
   detail::displacement_reference<T> outer_ref_, inner_ref_;
-  pair_vector outer_;
+  pair_vector outer_, scratch_;
+  std::vector<std::vector<std::uint32_t>> parts_; ///< per-thread parts of a refiltering
+  std::vector<std::uint32_t> inner_idx_, previous_idx_, slots_;
+  bool slots_valid_ = false;
+  unsigned threads_ = 1;
+  std::vector<std::size_t> start_;
   std::size_t rebuilds_ = 0, inner_rebuilds_ = 0;
 };
 
