@@ -6,6 +6,8 @@
 //   s += dt H_mid^-1 v',  H_mid = exp(L dt/2) H;   H <- exp(L dt) H;  flips;  wrap s;
 //   forces, torques and contact virial in one fused pass over the pair list (affine term L r_ij);
 //   v' += dt/2 f/m;  w += dt/2 t/I;  v' <- exp(...) v';  internal stress;  half-kick the cell.
+// The second particle kick runs inside the force pass, on each particle as soon as its force is
+// complete (the same arithmetic in the same order as a separate pass).
 // With a fixed cell (L = 0) this is velocity Verlet with rotations (NVE).
 //
 // Internal stress (THEORY.md section 4), compressive positive, symmetrised:
@@ -73,6 +75,9 @@ struct step_timings {
   double forces = 0;    ///< the fused force loop (forces, torques, virial)
   double ensemble = 0;  ///< cell half-kicks (with their kinetic energy) and the internal stress
   double total = 0;     ///< whole steps; integration = total - the parts above
+  /// Threads: the force loop's summed time of each thread minus the slowest thread's, i.e. the
+  /// time threads waited at its barrier (0 for one thread; part of `forces`).
+  double force_wait = 0;
 };
 
 namespace detail {
@@ -390,13 +395,15 @@ private:
       force_bearing_ = tot.bearing;
       return fuse;
     }
-    // Deterministic threads: thread t owns the particles [n t/nt, n (t+1)/nt) (the static
-    // partition of the particle loops) and the list rows of its particles. It writes forces on
-    // particles it owns directly into p_.f / p_.torque and defers those on other threads'
+    // Deterministic threads: thread t owns a contiguous range of particles holding about 1/nt of
+    // the list's rows plus particles (work_split: a function of the list, so the partition and
+    // the result depend on the thread count only) and the list rows of its particles. It writes
+    // forces on particles it owns directly into p_.f / p_.torque and defers those on other threads'
     // particles; after a barrier each thread adds the deferred contributions to its particles in
     // thread order. With spatial sorting few pairs cross the partition, and the result depends on
     // the thread count only.
     buffers_.resize(static_cast<std::size_t>(nt));
+    busy_.assign(static_cast<std::size_t>(nt), 0.0);
     std::vector<pair_totals> tot(static_cast<std::size_t>(nt));
 #if defined(_OPENMP)
 #pragma omp parallel num_threads(nt)
@@ -408,8 +415,9 @@ private:
       const int t = 0;
 #endif
       auto& b = buffers_[static_cast<std::size_t>(t)];
-      const std::size_t i0 = n * static_cast<std::size_t>(t) / static_cast<std::size_t>(nt);
-      const std::size_t i1 = n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(nt);
+      const std::size_t i0 = work_split(static_cast<std::size_t>(t), static_cast<std::size_t>(nt));
+      const std::size_t i1 =
+          work_split(static_cast<std::size_t>(t + 1), static_cast<std::size_t>(nt));
       if (!zeroed)
         for (std::size_t i = i0; i < i1; ++i) {
           p_.f[i].setZero();
@@ -419,8 +427,12 @@ private:
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
+      const auto t_start = std::chrono::steady_clock::now();
       accumulate(i0, i1, p_.f.data(), p_.torque.data(), false, history_dt,
                  tot[static_cast<std::size_t>(t)], b.contacts, i0, i1, &b.deferred);
+      if (timing_)
+        busy_[static_cast<std::size_t>(t)] =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
@@ -433,6 +445,11 @@ private:
       // The thread's particles are complete: their end-of-step kick, in the same region.
       if (kick)
         end_kick(i0, i1, *kick, &kinetic_parts_[6 * static_cast<std::size_t>(t)]);
+    }
+    if (timing_) {
+      const double slowest = *std::max_element(busy_.begin(), busy_.end());
+      for (const double x : busy_)
+        timings_.force_wait += slowest - x;
     }
     virial_.setZero();
     contacts_ = force_bearing_ = 0;
@@ -660,6 +677,26 @@ private:
     std::vector<kernel_batch> contacts;
     std::vector<deferred_force> deferred;
   };
+
+  /// First particle of thread t of nt in the force pass: the smallest i with
+  /// rows_before(i) + i >= t (pairs + n) / nt, so that each thread gets about the same number of
+  /// list pairs plus particles. (An even split by particle count gives the first thread the
+  /// periodic-wrap pairs of a spatially sorted list: 11% more pairs at N = 10000.)
+  [[nodiscard]] std::size_t work_split(std::size_t t, std::size_t nt) const noexcept {
+    const std::size_t n = p_.size();
+    if (t >= nt)
+      return n;
+    const std::size_t target = (row_[n] + n) * t / nt;
+    std::size_t lo = 0, hi = n;
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (row_[mid] + mid < target)
+        lo = mid + 1;
+      else
+        hi = mid;
+    }
+    return lo;
+  }
 
   int threads_for(std::size_t pairs) const noexcept {
 #if defined(_OPENMP)
@@ -1153,6 +1190,7 @@ private:
   std::size_t builds_since_sort_ = 0;
   std::size_t builds_seen_ = std::size_t(-1); ///< nb_.rebuild_count() at the last update
   std::vector<force_buffer> buffers_;
+  std::vector<double> busy_; ///< per thread: time in the last force loop (timings only)
   std::vector<kernel_batch> contact_buffer_;
   std::vector<packed> sr_;
   std::vector<kinematics> kin_;
