@@ -171,14 +171,13 @@ public:
     }
     const mat3<T> hmid_inv =
         moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
-    // Kick, drift and wrap in one pass, which also refreshes the kernel's packed mirrors (a flip
-    // below re-maps and re-wraps, and the mirrors are then packed again).
+    // Kick, drift and wrap in one pass, which also refreshes the kernel's packed (s, R) mirror (a
+    // flip below re-maps and re-wraps, and the mirror is then packed again).
     const T s00 = scale(0, 0), s01 = scale(0, 1), s02 = scale(0, 2), s11 = scale(1, 1),
             s12 = scale(1, 2), s22 = scale(2, 2);
     const T g00 = dt * hmid_inv(0, 0), g01 = dt * hmid_inv(0, 1), g02 = dt * hmid_inv(0, 2),
             g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
     sr_.resize(p_.size());
-    kin_.resize(p_.size());
     kinetic_fresh_ = false; // the kick below changes the velocities
     motion_.assign(static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
     for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
@@ -222,7 +221,6 @@ public:
         s[3 * i + 1] = sn[1];
         s[3 * i + 2] = sn[2];
         sr_[i] = {sn[0], sn[1], sn[2], p_.radius[i]};
-        kin_[i] = {vx, vy, vz, p_.mass[i], wx, wy, wz, T(0)};
       }
       motion_[thread] = ds2max;
     });
@@ -377,7 +375,7 @@ private:
     const std::size_t n = p_.size();
     if (!mirrors_fresh_)
       pack_positions();
-    mirrors_fresh_ = false; // step() sets it after refreshing them in its drift pass
+    mirrors_fresh_ = false; // step() sets it after refreshing the mirror in its drift pass
     const bool zeroed = forces_zeroed_;
     forces_zeroed_ = false;
     const int nt = threads_for(pairs_.size());
@@ -646,9 +644,6 @@ private:
   struct alignas(32) packed {
     T x, y, z, r;
   };
-  struct alignas(64) kinematics {
-    T vx, vy, vz, m, wx, wy, wz, pad;
-  };
   struct pair_totals {
     mat3<T> virial = mat3<T>::Zero();
     std::size_t touching = 0, bearing = 0;
@@ -657,7 +652,7 @@ private:
   static constexpr std::size_t batch_size = 64;
   static constexpr std::size_t prefetch_ahead = 16; ///< pairs ahead for the position prefetch
   /// Prefetch partners' records when the arrays the kernel gathers from exceed this size
-  /// (measured: no gain at 2.7e4 particles, 3.1 MB; -25% time at 1.25e5; +4% cost at 1e3).
+  /// (measured: no gain at 2.7e4 particles; -25% time at 1.25e5; +4% cost at 1e3).
   static constexpr std::size_t prefetch_bytes = std::size_t(3) << 20;
   struct kernel_batch {
     static constexpr std::size_t B = batch_size;
@@ -856,7 +851,9 @@ private:
             h22 = hm(2, 2);
     auto* hist = history_.values().data();
     const packed* sr = sr_.data();
-    const kinematics* kv = kin_.data();
+    const vec3<T>* pv = p_.v.data();
+    const vec3<T>* pw = p_.w.data();
+    const T* pm = p_.mass.data();
     const index_pair* pr = pairs_.data();
     const mat3<T> l = ens_.velocity_gradient();
     const T l00 = l(0, 0), l01 = l(0, 1), l02 = l(0, 2), l10 = l(1, 0), l11 = l(1, 1),
@@ -872,7 +869,7 @@ private:
     const std::size_t k_end = row_[r1];
     std::size_t done = r0; // particles [r0, done) are finished
     const bool prefetch =
-        n * (sizeof(packed) + sizeof(kinematics) + 6 * sizeof(T)) > prefetch_bytes;
+        n * (sizeof(packed) + 13 * sizeof(T)) > prefetch_bytes; // (s, R), v', w, m, f, torque
     while (k < k_end) {
       // 1. Distances; touching pairs to the batch.
       std::size_t m = 0;
@@ -884,7 +881,9 @@ private:
         if (prefetch) {
           const std::uint32_t jn = pr[std::min(k + prefetch_ahead, k_end - 1)].j;
           GDEM_PREFETCH(&sr[jn], 0);
-          GDEM_PREFETCH(&kv[pr[k].j], 0);
+          GDEM_PREFETCH(&pv[pr[k].j], 0);
+          GDEM_PREFETCH(&pw[pr[k].j], 0);
+          GDEM_PREFETCH(&pm[pr[k].j], 0);
           GDEM_PREFETCH(&f[pr[k].j], 1);
           if constexpr (Law::needs_spin)
             GDEM_PREFETCH(&tq[pr[k].j], 1);
@@ -918,22 +917,24 @@ private:
       // 2. Gather.
       for (std::size_t q = 0; q < m; ++q) {
         const index_pair p = pr[s.k[q]];
-        const kinematics& ki = kv[p.i];
-        const kinematics& kj = kv[p.j];
+        const T* vi = pv[p.i].data();
+        const T* vj = pv[p.j].data();
         s.ri[q] = sr[p.i].r;
         s.rj[q] = sr[p.j].r;
-        s.mi[q] = ki.m;
-        s.mj[q] = kj.m;
-        s.vx[q] = ki.vx - kj.vx;
-        s.vy[q] = ki.vy - kj.vy;
-        s.vz[q] = ki.vz - kj.vz;
+        s.mi[q] = pm[p.i];
+        s.mj[q] = pm[p.j];
+        s.vx[q] = vi[0] - vj[0];
+        s.vy[q] = vi[1] - vj[1];
+        s.vz[q] = vi[2] - vj[2];
         if constexpr (Law::needs_spin) {
-          s.wix[q] = ki.wx;
-          s.wiy[q] = ki.wy;
-          s.wiz[q] = ki.wz;
-          s.wjx[q] = kj.wx;
-          s.wjy[q] = kj.wy;
-          s.wjz[q] = kj.wz;
+          const T* wi = pw[p.i].data();
+          const T* wj = pw[p.j].data();
+          s.wix[q] = wi[0];
+          s.wiy[q] = wi[1];
+          s.wiz[q] = wi[2];
+          s.wjx[q] = wj[0];
+          s.wjy[q] = wj[1];
+          s.wjz[q] = wj[2];
         }
         if constexpr (vec_history) {
           const vec3<T>& u = hist[s.k[q]];
@@ -1067,16 +1068,12 @@ private:
     tot.bearing = bearing;
   }
 
-  /// Refresh the packed mirrors the kernel reads: (s, R) and (v', m, w).
+  /// Refresh the packed (s, R) mirror the kernel's distance pass reads.
   void pack_positions() {
     const std::size_t n = p_.size();
     sr_.resize(n);
-    kin_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n; ++i)
       sr_[i] = {p_.s[i][0], p_.s[i][1], p_.s[i][2], p_.radius[i]};
-      kin_[i] = {p_.v[i][0], p_.v[i][1], p_.v[i][2], p_.mass[i],
-                 p_.w[i][0], p_.w[i][1], p_.w[i][2], T(0)};
-    }
   }
 
   static bool grouped_by_first(const pair_vector& pairs) noexcept {
@@ -1193,14 +1190,13 @@ private:
   std::vector<double> busy_; ///< per thread: time in the last force loop (timings only)
   std::vector<kernel_batch> contact_buffer_;
   std::vector<packed> sr_;
-  std::vector<kinematics> kin_;
   std::vector<std::size_t> row_, fill_;
   bool list_in_strategy_order_ = false; ///< pairs_ is the strategy's list, not regrouped here
-  bool mirrors_fresh_ = false; ///< sr_/kin_ match the particles (set by step()'s drift pass)
-  bool forces_zeroed_ = false; ///< f and torque were zeroed by step()'s drift pass
-  bool rows_ordered_ = false;  ///< every list pair has i < j (a particle's rows come last)
-  std::vector<T> motion_;      ///< per thread: the largest |ds|^2 of the last drift pass
-  bool motion_noted_ = false;  ///< motion_ describes all motion since the last list update
+  bool mirrors_fresh_ = false;          ///< sr_ matches the particles (set by step()'s drift pass)
+  bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
+  bool rows_ordered_ = false;           ///< every list pair has i < j (a particle's rows come last)
+  std::vector<T> motion_;               ///< per thread: the largest |ds|^2 of the last drift pass
+  bool motion_noted_ = false;           ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
   mutable mat3<T> sigma_ = mat3<T>::Zero();
