@@ -13,6 +13,10 @@
 
 #include <doctest/doctest.h>
 
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
 namespace {
 
 auto sheared(unsigned threads, std::size_t sort_every) {
@@ -46,6 +50,39 @@ TEST_CASE("threaded force loop: reproducible for a thread count, round-off close
   CHECK(a.stress() == b.stress());
   CHECK(dmax <= 1e-9 * fscale);
   CHECK((a.stress() - s.stress()).norm() <= 1e-9 * s.stress().norm());
+}
+
+TEST_CASE("threads: a smaller team than requested falls back to the serial path") {
+  // Inside another parallel region (nesting off) the runtime gives one thread: a simulation
+  // configured for two must then run the one-thread path, bitwise, and lose no particle.
+  auto s = sheared(1, 0);
+  for (int k = 0; k < 20; ++k)
+    s.step();
+  gdem::particles<double>::vec_array f, v, x;
+  gdem::mat3<double> stress = gdem::mat3<double>::Zero();
+#if defined(_OPENMP)
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1); // a parallel region inside an active one gets one thread
+#pragma omp parallel num_threads(2)
+#pragma omp single
+#endif
+  {
+    auto a = sheared(2, 0); // constructed and stepped where only one thread is available
+    for (int k = 0; k < 20; ++k)
+      a.step();
+    f = a.state().f;
+    v = a.state().v;
+    x = a.state().s;
+    stress = a.stress();
+  }
+#if defined(_OPENMP)
+  omp_set_max_active_levels(levels);
+#endif
+  bool same = f.size() == s.state().size();
+  for (std::size_t i = 0; same && i < f.size(); ++i)
+    same = f[i] == s.state().f[i] && v[i] == s.state().v[i] && x[i] == s.state().s[i];
+  CHECK(same);
+  CHECK(stress == s.stress());
 }
 
 TEST_CASE("spatial sorting keeps ids, histories and the physics") {

@@ -228,8 +228,11 @@ public:
     motion_noted_ = true;
     forces_zeroed_ = true;
     if constexpr (!Law::needs_spin)
-      for (auto& x : p_.torque) // untouched by the pass above (and by the force pass)
-        x.setZero();
+      if (!torques_zero_) { // untouched by the pass above and by the force pass
+        for (auto& x : p_.torque)
+          x.setZero();
+        torques_zero_ = true;
+      }
     if (moving) {
       cell_.set_h(h_new);
       if (opt_.flips && cell_.needs_flip(opt_.flip_threshold))
@@ -311,14 +314,15 @@ private:
     T s00, s01, s02, s11, s12, s22;
   };
   /// The end-of-step half kick of particles [i0, i1); adds sum m v' (x) v' to k[0..5] (xx, xy,
-  /// xz, yy, yz, zz) for the ensembles that read the stress.
+  /// xz, yy, yz, zz) for the ensembles that read the stress (k is left unchanged otherwise).
   void end_kick(std::size_t i0, std::size_t i1, const kick_coefficients& c, T* k) {
     T* v = p_.v.data()->data();
     T* w = p_.w.data()->data();
     const T* f = p_.f.data()->data();
     const T* tq = p_.torque.data()->data();
     const T h = c.h;
-    T kxx = 0, kxy = 0, kxz = 0, kyy = 0, kyz = 0, kzz = 0;
+    // One running sum per thread across calls (bitwise the sum of a single pass).
+    T kxx = k[0], kxy = k[1], kxz = k[2], kyy = k[3], kyz = k[4], kzz = k[5];
     for (std::size_t i = i0; i < i1; ++i) {
       const T hm = h * p_.inv_mass[i];
       T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
@@ -347,9 +351,7 @@ private:
         w[3 * i + 2] += hi * tq[3 * i + 2];
       }
     }
-    if constexpr (ensemble_uses_stress()) {
-      k[0] += kxx, k[1] += kxy, k[2] += kxz, k[3] += kyy, k[4] += kyz, k[5] += kzz;
-    }
+    k[0] = kxx, k[1] = kxy, k[2] = kxz, k[3] = kyy, k[4] = kyz, k[5] = kzz;
   }
 
   /// The force pass; with `kick`, it also applies the end-of-step kick to each particle once its
@@ -379,7 +381,7 @@ private:
     const bool zeroed = forces_zeroed_;
     forces_zeroed_ = false;
     const int nt = threads_for(pairs_.size());
-    if (nt <= 1) {
+    auto serial = [&] {
       pair_totals tot;
       const bool fuse = kick != nullptr && rows_ordered_;
       T* k = kinetic_parts_.data();
@@ -392,7 +394,9 @@ private:
       contacts_ = tot.touching;
       force_bearing_ = tot.bearing;
       return fuse;
-    }
+    };
+    if (nt <= 1)
+      return serial();
     // Deterministic threads: thread t owns a contiguous range of particles holding about 1/nt of
     // the list's rows plus particles (work_split: a function of the list, so the partition and
     // the result depend on the thread count only) and the list rows of its particles. It writes
@@ -403,47 +407,58 @@ private:
     buffers_.resize(static_cast<std::size_t>(nt));
     busy_.assign(static_cast<std::size_t>(nt), 0.0);
     std::vector<pair_totals> tot(static_cast<std::size_t>(nt));
+    bool short_team = false; // the runtime gave fewer threads (OMP_DYNAMIC, limits, nesting)
 #if defined(_OPENMP)
 #pragma omp parallel num_threads(nt)
 #endif
     {
 #if defined(_OPENMP)
       const int t = omp_get_thread_num();
+      const int team = omp_get_num_threads();
 #else
       const int t = 0;
+      const int team = 1;
 #endif
-      auto& b = buffers_[static_cast<std::size_t>(t)];
-      const std::size_t i0 = work_split(static_cast<std::size_t>(t), static_cast<std::size_t>(nt));
-      const std::size_t i1 =
-          work_split(static_cast<std::size_t>(t + 1), static_cast<std::size_t>(nt));
-      if (!zeroed)
-        for (std::size_t i = i0; i < i1; ++i) {
-          p_.f[i].setZero();
-          p_.torque[i].setZero();
-        }
-      b.deferred.clear();
-#if defined(_OPENMP)
-#pragma omp barrier
-#endif
-      const auto t_start = std::chrono::steady_clock::now();
-      accumulate(i0, i1, p_.f.data(), p_.torque.data(), false, history_dt,
-                 tot[static_cast<std::size_t>(t)], b.contacts, i0, i1, &b.deferred);
-      if (timing_)
-        busy_[static_cast<std::size_t>(t)] =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-#if defined(_OPENMP)
-#pragma omp barrier
-#endif
-      for (const auto& other : buffers_)
-        for (const deferred_force& d : other.deferred)
-          if (d.j >= i0 && d.j < i1) {
-            p_.f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
-            p_.torque[d.j] += vec3<T>(d.tx, d.ty, d.tz);
+      if (team != nt) { // the same for every thread of the team: none enters the barriers below
+        if (t == 0)
+          short_team = true;
+      } else {
+        auto& b = buffers_[static_cast<std::size_t>(t)];
+        const std::size_t i0 =
+            work_split(static_cast<std::size_t>(t), static_cast<std::size_t>(nt));
+        const std::size_t i1 =
+            work_split(static_cast<std::size_t>(t + 1), static_cast<std::size_t>(nt));
+        if (!zeroed)
+          for (std::size_t i = i0; i < i1; ++i) {
+            p_.f[i].setZero();
+            p_.torque[i].setZero();
           }
-      // The thread's particles are complete: their end-of-step kick, in the same region.
-      if (kick)
-        end_kick(i0, i1, *kick, &kinetic_parts_[6 * static_cast<std::size_t>(t)]);
+        b.deferred.clear();
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+        const auto t_start = std::chrono::steady_clock::now();
+        accumulate(i0, i1, p_.f.data(), p_.torque.data(), false, history_dt,
+                   tot[static_cast<std::size_t>(t)], b.contacts, i0, i1, &b.deferred);
+        if (timing_)
+          busy_[static_cast<std::size_t>(t)] =
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+        for (const auto& other : buffers_)
+          for (const deferred_force& d : other.deferred)
+            if (d.j >= i0 && d.j < i1) {
+              p_.f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
+              p_.torque[d.j] += vec3<T>(d.tx, d.ty, d.tz);
+            }
+        // The thread's particles are complete: their end-of-step kick, in the same region.
+        if (kick)
+          end_kick(i0, i1, *kick, &kinetic_parts_[6 * static_cast<std::size_t>(t)]);
+      }
     }
+    if (short_team)
+      return serial();
     if (timing_) {
       const double slowest = *std::max_element(busy_.begin(), busy_.end());
       for (const double x : busy_)
@@ -498,12 +513,16 @@ public:
   [[nodiscard]] particles<T>& state() noexcept {
     kinetic_fresh_ = false;
     forces_zeroed_ = false;
+    mirrors_fresh_ = false;
+    torques_zero_ = false;
     return p_;
   }
   void refresh() {
     for (auto& x : p_.s)
       x = triclinic_cell<T>::wrap(x);
     force_rebuild_ = true;
+    mirrors_fresh_ = false;
+    forces_zeroed_ = false;
     compute_forces();
     compute_stress();
   }
@@ -749,7 +768,7 @@ private:
 #pragma omp parallel num_threads(nt)
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      const auto m = static_cast<std::size_t>(nt);
+      const auto m = static_cast<std::size_t>(omp_get_num_threads()); // <= nt
       call(n * t / m, n * (t + 1) / m, t);
     }
 #endif
@@ -816,6 +835,11 @@ private:
     reorder(order);
   }
 
+  /// Default of accumulate's `finish`: nothing to do when particles' forces are complete.
+  struct no_finish {
+    void operator()(std::size_t, std::size_t) const noexcept {}
+  };
+
   /// The force kernel over the rows [r0, r1) of the pair list (grouped by first index, `row_`):
   /// forces and torques into f/tq (zeroed first when `zero`), contact virial and counts into tot.
   /// Forces on particles j outside [own0, own1) go to `deferred` (threads; see compute_forces).
@@ -831,10 +855,6 @@ private:
   ///   4. scatter forces and torques, write histories back, sum the virial.
   /// Reduced coordinates are wrapped into [0,1), so a reduced difference lies in (-1, 1) and its
   /// minimum image is d - round_small(d).
-  /// Default of accumulate's `finish`: nothing to do when particles' forces are complete.
-  struct no_finish {
-    void operator()(std::size_t, std::size_t) const noexcept {}
-  };
   template <class Finish = no_finish>
   void accumulate(std::size_t r0, std::size_t r1, vec3<T>* f, vec3<T>* tq, bool zero, T history_dt,
                   pair_totals& tot, std::vector<kernel_batch>& scratch, std::size_t own0 = 0,
@@ -881,12 +901,16 @@ private:
         if (prefetch) {
           const std::uint32_t jn = pr[std::min(k + prefetch_ahead, k_end - 1)].j;
           GDEM_PREFETCH(&sr[jn], 0);
-          GDEM_PREFETCH(&pv[pr[k].j], 0);
-          GDEM_PREFETCH(&pw[pr[k].j], 0);
-          GDEM_PREFETCH(&pm[pr[k].j], 0);
-          GDEM_PREFETCH(&f[pr[k].j], 1);
+          const std::uint32_t j = pr[k].j;
+          GDEM_PREFETCH(&pv[j], 0);
+          GDEM_PREFETCH(&pm[j], 0);
           if constexpr (Law::needs_spin)
-            GDEM_PREFETCH(&tq[pr[k].j], 1);
+            GDEM_PREFETCH(&pw[j], 0);
+          if (j >= own0 && j < own1) { // another thread's particle is deferred, not written
+            GDEM_PREFETCH(&f[j], 1);
+            if constexpr (Law::needs_spin)
+              GDEM_PREFETCH(&tq[j], 1);
+          }
         }
         const packed& a = sr[pr[k].i];
         const packed& b = sr[pr[k].j];
@@ -1195,8 +1219,9 @@ private:
   bool mirrors_fresh_ = false;          ///< sr_ matches the particles (set by step()'s drift pass)
   bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
   bool rows_ordered_ = false;           ///< every list pair has i < j (a particle's rows come last)
-  std::vector<T> motion_;               ///< per thread: the largest |ds|^2 of the last drift pass
-  bool motion_noted_ = false;           ///< motion_ describes all motion since the last list update
+  bool torques_zero_ = false; ///< all torques are zero (laws without spin; cleared by state())
+  std::vector<T> motion_;     ///< per thread: the largest |ds|^2 of the last drift pass
+  bool motion_noted_ = false; ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
   mutable mat3<T> sigma_ = mat3<T>::Zero();

@@ -9,7 +9,10 @@
 // then calls it before each update with a bound on every particle's reduced displacement since
 // the previous update (strategies with a displacement criterion use it to skip their O(N) test).
 // A strategy may provide `set_threads(unsigned)`: the simulation passes its thread count, and the
-// strategy's output must not depend on it.
+// strategy's output must not depend on it. A strategy may provide `previous_slots()`, returning
+// `const std::vector<std::uint32_t>*`: after an update that rebuilt the list, null or, for each
+// new pair (same orientation), its index in the previous list (UINT32_MAX for a new pair); the
+// simulation then moves contact histories by slot instead of matching particle ids.
 #pragma once
 
 #include "gdem/core/cell.hpp"
