@@ -171,13 +171,11 @@ public:
     }
     const mat3<T> hmid_inv =
         moving ? mat3<T>((expm<T>(l * h) * cell_.h()).inverse()) : cell_.h_inv();
-    // Kick, drift and wrap in one pass, which also refreshes the kernel's packed (s, R) mirror (a
-    // flip below re-maps and re-wraps, and the mirror is then packed again).
+    // Kick, drift and wrap in one pass.
     const T s00 = scale(0, 0), s01 = scale(0, 1), s02 = scale(0, 2), s11 = scale(1, 1),
             s12 = scale(1, 2), s22 = scale(2, 2);
     const T g00 = dt * hmid_inv(0, 0), g01 = dt * hmid_inv(0, 1), g02 = dt * hmid_inv(0, 2),
             g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
-    sr_.resize(p_.size());
     kinetic_fresh_ = false; // the kick below changes the velocities
     motion_.assign(static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
     for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
@@ -220,11 +218,9 @@ public:
         s[3 * i] = sn[0];
         s[3 * i + 1] = sn[1];
         s[3 * i + 2] = sn[2];
-        sr_[i] = {sn[0], sn[1], sn[2], p_.radius[i]};
       }
       motion_[thread] = ds2max;
     });
-    mirrors_fresh_ = true;
     motion_noted_ = true;
     forces_zeroed_ = true;
     if constexpr (!Law::needs_spin)
@@ -272,7 +268,6 @@ public:
     for (auto& s : p_.s)
       s = triclinic_cell<T>::apply_flip_to_reduced(m_inv, s);
     force_rebuild_ = true;
-    mirrors_fresh_ = false;
     motion_noted_ = false;
     ++flips_;
     return true;
@@ -296,7 +291,6 @@ public:
       pr = {slot[pr.i], slot[pr.j]};
     list_in_strategy_order_ = false;
     force_rebuild_ = true;
-    mirrors_fresh_ = false;
   }
 
   /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
@@ -375,9 +369,6 @@ private:
     }
     const detail::scoped_timer t_forces(timer(&step_timings::forces));
     const std::size_t n = p_.size();
-    if (!mirrors_fresh_)
-      pack_positions();
-    mirrors_fresh_ = false; // step() sets it after refreshing the mirror in its drift pass
     const bool zeroed = forces_zeroed_;
     forces_zeroed_ = false;
     const int nt = threads_for(pairs_.size());
@@ -513,7 +504,6 @@ public:
   [[nodiscard]] particles<T>& state() noexcept {
     kinetic_fresh_ = false;
     forces_zeroed_ = false;
-    mirrors_fresh_ = false;
     torques_zero_ = false;
     return p_;
   }
@@ -521,7 +511,6 @@ public:
     for (auto& x : p_.s)
       x = triclinic_cell<T>::wrap(x);
     force_rebuild_ = true;
-    mirrors_fresh_ = false;
     forces_zeroed_ = false;
     compute_forces();
     compute_stress();
@@ -660,9 +649,6 @@ public:
   }
 
 private:
-  struct alignas(32) packed {
-    T x, y, z, r;
-  };
   struct pair_totals {
     mat3<T> virial = mat3<T>::Zero();
     std::size_t touching = 0, bearing = 0;
@@ -844,7 +830,7 @@ private:
   /// forces and torques into f/tq (zeroed first when `zero`), contact virial and counts into tot.
   /// Forces on particles j outside [own0, own1) go to `deferred` (threads; see compute_forces).
   /// The list is consumed in batches of up to `batch_size` touching pairs, each in four passes:
-  ///   1. distances of the next pairs (packed (s, R) mirror) until the batch is full: a touching
+  ///   1. distances of the next pairs (positions, radii) until the batch is full: a touching
   ///      pair is appended (written unconditionally, kept by advancing the count) with its
   ///      branch vector, and the histories of the others are reset (multiplied by 0, or copied
   ///      and reset for non-vector histories) — no data-dependent branch;
@@ -870,7 +856,8 @@ private:
     const T h00 = hm(0, 0), h01 = hm(0, 1), h02 = hm(0, 2), h11 = hm(1, 1), h12 = hm(1, 2),
             h22 = hm(2, 2);
     auto* hist = history_.values().data();
-    const packed* sr = sr_.data();
+    const vec3<T>* ps = p_.s.data();
+    const T* prad = p_.radius.data();
     const vec3<T>* pv = p_.v.data();
     const vec3<T>* pw = p_.w.data();
     const T* pm = p_.mass.data();
@@ -887,9 +874,8 @@ private:
     constexpr bool vec_history = std::same_as<typename Law::history_type, vec3<T>>;
     std::size_t k = row_[r0];
     const std::size_t k_end = row_[r1];
-    std::size_t done = r0; // particles [r0, done) are finished
-    const bool prefetch =
-        n * (sizeof(packed) + 13 * sizeof(T)) > prefetch_bytes; // (s, R), v', w, m, f, torque
+    std::size_t done = r0;                                     // particles [r0, done) are finished
+    const bool prefetch = n * 17 * sizeof(T) > prefetch_bytes; // s, R, v', w, m, f, torque
     while (k < k_end) {
       // 1. Distances; touching pairs to the batch.
       std::size_t m = 0;
@@ -900,7 +886,8 @@ private:
         // (Small systems stay in cache, where the hints only cost instructions.)
         if (prefetch) {
           const std::uint32_t jn = pr[std::min(k + prefetch_ahead, k_end - 1)].j;
-          GDEM_PREFETCH(&sr[jn], 0);
+          GDEM_PREFETCH(&ps[jn], 0);
+          GDEM_PREFETCH(&prad[jn], 0);
           const std::uint32_t j = pr[k].j;
           GDEM_PREFETCH(&pv[j], 0);
           GDEM_PREFETCH(&pm[j], 0);
@@ -912,9 +899,10 @@ private:
               GDEM_PREFETCH(&tq[j], 1);
           }
         }
-        const packed& a = sr[pr[k].i];
-        const packed& b = sr[pr[k].j];
-        T dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
+        const std::uint32_t pi = pr[k].i, pj = pr[k].j;
+        const T* a = ps[pi].data();
+        const T* b = ps[pj].data();
+        T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
         dx -= detail::round_small(dx);
         dy -= detail::round_small(dy);
         dz -= detail::round_small(dz);
@@ -925,7 +913,7 @@ private:
         s.rz[m] = rz;
         s.d2[m] = d2;
         s.k[m] = static_cast<std::uint32_t>(k);
-        const T rsum = a.r + b.r;
+        const T rsum = prad[pi] + prad[pj];
         const bool touch = d2 < rsum * rsum;
         if constexpr (Law::has_history) {
           if constexpr (vec_history)
@@ -943,8 +931,8 @@ private:
         const index_pair p = pr[s.k[q]];
         const T* vi = pv[p.i].data();
         const T* vj = pv[p.j].data();
-        s.ri[q] = sr[p.i].r;
-        s.rj[q] = sr[p.j].r;
+        s.ri[q] = prad[p.i];
+        s.rj[q] = prad[p.j];
         s.mi[q] = pm[p.i];
         s.mj[q] = pm[p.j];
         s.vx[q] = vi[0] - vj[0];
@@ -1092,14 +1080,6 @@ private:
     tot.bearing = bearing;
   }
 
-  /// Refresh the packed (s, R) mirror the kernel's distance pass reads.
-  void pack_positions() {
-    const std::size_t n = p_.size();
-    sr_.resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      sr_[i] = {p_.s[i][0], p_.s[i][1], p_.s[i][2], p_.radius[i]};
-  }
-
   static bool grouped_by_first(const pair_vector& pairs) noexcept {
     bool grouped = true;
     for (std::size_t k = 1; k < pairs.size(); ++k)
@@ -1213,10 +1193,8 @@ private:
   std::vector<force_buffer> buffers_;
   std::vector<double> busy_; ///< per thread: time in the last force loop (timings only)
   std::vector<kernel_batch> contact_buffer_;
-  std::vector<packed> sr_;
   std::vector<std::size_t> row_, fill_;
   bool list_in_strategy_order_ = false; ///< pairs_ is the strategy's list, not regrouped here
-  bool mirrors_fresh_ = false;          ///< sr_ matches the particles (set by step()'s drift pass)
   bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
   bool rows_ordered_ = false;           ///< every list pair has i < j (a particle's rows come last)
   bool torques_zero_ = false; ///< all torques are zero (laws without spin; cleared by state())
