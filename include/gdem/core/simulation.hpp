@@ -782,7 +782,7 @@ private:
                     })
         from = list_in_strategy_order_ ? nb_.previous_slots() : nullptr;
       const bool by_slot = from != nullptr && from->size() == scratch_pairs_.size() &&
-                           grouped_by_first(scratch_pairs_);
+                           detail::grouped_by_first(scratch_pairs_);
       if (!by_slot)
         history_.save(pairs_, p_.id);
       pairs_.swap(scratch_pairs_);
@@ -1080,36 +1080,14 @@ private:
     tot.bearing = bearing;
   }
 
-  static bool grouped_by_first(const pair_vector& pairs) noexcept {
-    bool grouped = true;
-    for (std::size_t k = 1; k < pairs.size(); ++k)
-      grouped = grouped && pairs[k - 1].i <= pairs[k].i;
-    return grouped;
-  }
-
   /// Group the pair list by its first index (stable counting sort) and fill row_; returns true
   /// if the list was grouped already (left as it is).
   bool group_pairs() {
-    const std::size_t n = p_.size();
-    row_.assign(n + 1, 0);
-    for (const auto& pr : pairs_)
-      ++row_[pr.i + 1];
-    for (std::size_t i = 0; i < n; ++i)
-      row_[i + 1] += row_[i];
+    const bool grouped = detail::group_by_first(pairs_, p_.size(), scratch_pairs_, row_, fill_);
     rows_ordered_ = true;
-    if (grouped_by_first(pairs_)) { // e.g. a nested list filtered from an outer list grouped by i
-      for (const auto& pr : pairs_)
-        rows_ordered_ = rows_ordered_ && pr.i < pr.j;
-      return true;
-    }
-    scratch_pairs_.resize(pairs_.size());
-    fill_.assign(row_.begin(), row_.end() - 1);
-    for (const auto& pr : pairs_) {
-      scratch_pairs_[fill_[pr.i]++] = pr;
+    for (const auto& pr : pairs_)
       rows_ordered_ = rows_ordered_ && pr.i < pr.j;
-    }
-    pairs_.swap(scratch_pairs_);
-    return false;
+    return grouped;
   }
 
   void validate() {

@@ -31,6 +31,36 @@ struct index_pair {
 
 using pair_vector = std::vector<index_pair>;
 
+namespace detail {
+/// True if the pairs' first indices never decrease.
+[[nodiscard]] inline bool grouped_by_first(const pair_vector& pairs) noexcept {
+  bool grouped = true;
+  for (std::size_t k = 1; k < pairs.size(); ++k)
+    grouped = grouped && pairs[k - 1].i <= pairs[k].i;
+  return grouped;
+}
+
+/// Group `pairs` by first index (n particles) with a stable counting sort through `scratch`
+/// (`fill` is workspace); afterwards row i is pairs[row[i], row[i + 1]). Returns true if the
+/// pairs were grouped already (then they are left as they are).
+inline bool group_by_first(pair_vector& pairs, std::size_t n, pair_vector& scratch,
+                           std::vector<std::size_t>& row, std::vector<std::size_t>& fill) {
+  row.assign(n + 1, 0);
+  for (const auto& pr : pairs)
+    ++row[pr.i + 1];
+  for (std::size_t i = 0; i < n; ++i)
+    row[i + 1] += row[i];
+  if (grouped_by_first(pairs))
+    return true;
+  scratch.resize(pairs.size());
+  fill.assign(row.begin(), row.end() - 1);
+  for (const auto& pr : pairs)
+    scratch[fill[pr.i]++] = pr;
+  pairs.swap(scratch);
+  return false;
+}
+} // namespace detail
+
 template <class S>
 concept neighbour_strategy = requires(S s, const particles<typename S::scalar_type>& p,
                                       const triclinic_cell<typename S::scalar_type>& c,

@@ -70,7 +70,7 @@ public:
       binning_.build_pairs(p, c, cutoff + skin_, outer_);
       // Grouped by first index, so that every filtered inner list is too (the simulation then
       // needs no sort at each refiltering).
-      detail::group_by_first(outer_, p.size(), scratch_, start_);
+      detail::group_by_first(outer_, p.size(), scratch_, start_, fill_);
       outer_ref_.record(p, c);
       built_ = true;
       ++rebuilds_;
@@ -168,7 +168,7 @@ private:
   std::vector<std::uint32_t> inner_idx_, previous_idx_, slots_;
   bool slots_valid_ = false;
   unsigned threads_ = 1;
-  std::vector<std::size_t> start_;
+  std::vector<std::size_t> start_, fill_;
   std::size_t rebuilds_ = 0, inner_rebuilds_ = 0;
 };
 

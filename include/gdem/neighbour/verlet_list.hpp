@@ -76,20 +76,6 @@ private:
   T drift_ = std::numeric_limits<T>::infinity(); ///< sum of declared motion, build frame [a]
 };
 
-/// Stable counting sort of `pairs` by first index (n particles), through `scratch`.
-inline void group_by_first(pair_vector& pairs, std::size_t n, pair_vector& scratch,
-                           std::vector<std::size_t>& start) {
-  start.assign(n + 1, 0);
-  for (const auto& pr : pairs)
-    ++start[pr.i + 1];
-  for (std::size_t i = 0; i < n; ++i)
-    start[i + 1] += start[i];
-  scratch.resize(pairs.size());
-  for (const auto& pr : pairs)
-    scratch[start[pr.i]++] = pr;
-  pairs.swap(scratch);
-}
-
 } // namespace detail
 
 template <scalar T = double>
