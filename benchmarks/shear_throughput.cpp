@@ -312,10 +312,11 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
               2.0 * double(sim.contact_count()) / double(n), sim.pressure(),
               -sim.stress()(0, 1) / sim.pressure());
   std::printf("mean Z over the timed steps = %.3f\n", z_mean);
-  if (o.threads > 1)
-    std::printf("threads: %.2f%% of the loop's thread time waited for the slowest thread in the "
-                "force loop\n",
-                100.0 * tm.force_wait / (loop * double(o.threads)));
+  if (o.threads > 1) {
+    std::printf("threads: force pass in %zu parts taken as threads come free; %.2f%% of the "
+                "loop's thread time waited for the slowest thread in the force loop\n",
+                sim.force_parts(), 100.0 * tm.force_wait / (loop * double(o.threads)));
+  }
   std::printf("time split (%% of loop): forces %.2f  neighbour %.2f  integration %.2f  "
               "ensemble+stress %.2f  untimed %.2f\n",
               pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),

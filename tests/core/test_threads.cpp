@@ -1,5 +1,6 @@
-// The force loop's execution strategies: threads (step_options::threads) are deterministic for a
-// given thread count and equal the serial result up to round-off; the vectorised batch path of
+// The force loop's execution strategies: threads (step_options::threads) are deterministic (the
+// result depends on the force parts, not on the thread count or on which thread takes which part)
+// and equal the serial result up to round-off; the vectorised batch path of
 // lane laws equals the per-contact path; the nested Verlet list gives the physics of the plain one;
 // spatial sorting keeps ids, histories and the physics.
 #include "support.hpp"
@@ -19,8 +20,8 @@
 
 namespace {
 
-auto sheared(unsigned threads, std::size_t sort_every) {
-  auto [p, c] = gdem_test::dense_packing({.n = 1500, .phi = 0.6, .seed = 3, .v = 0.01, .w = 0.01});
+auto sheared(unsigned threads, std::size_t sort_every, std::size_t n = 1500) {
+  auto [p, c] = gdem_test::dense_packing({.n = n, .phi = 0.6, .seed = 3, .v = 0.01, .w = 0.01});
   const auto cal = gdem::calibrate_hooke<double>(0.3);
   gdem::step_options<double> o;
   o.dt = cal.dt;
@@ -52,10 +53,41 @@ TEST_CASE("threaded force loop: reproducible for a thread count, round-off close
   CHECK((a.stress() - s.stress()).norm() <= 1e-9 * s.stress().norm());
 }
 
-TEST_CASE("threads: a smaller team than requested falls back to the serial path") {
+TEST_CASE("threads: the result depends on the force parts, not on the thread count") {
+  // 3000 particles make 4 parts (625 each): 2, 3 and 4 threads share them differently (each
+  // thread first takes its own block, then what the others have left) and must agree bitwise.
+  auto a = sheared(2, 1, 3000), b = sheared(3, 1, 3000), c = sheared(4, 1, 3000),
+       s = sheared(1, 1, 3000);
+  for (int k = 0; k < 30; ++k) {
+    a.step();
+    b.step();
+    c.step();
+    s.step();
+  }
+  CHECK(a.force_parts() == 4);
+  CHECK(b.force_parts() == 4);
+  CHECK(c.force_parts() == 4);
+  CHECK(s.force_parts() == 0);
+  bool same = true;
+  double dmax = 0, fscale = 0;
+  for (std::size_t i = 0; i < a.state().size(); ++i) {
+    same = same && a.state().f[i] == b.state().f[i] && a.state().f[i] == c.state().f[i] &&
+           a.state().v[i] == b.state().v[i] && a.state().v[i] == c.state().v[i] &&
+           a.state().s[i] == c.state().s[i];
+    dmax = std::max(dmax, (a.state().f[i] - s.state().f[i]).norm());
+    fscale = std::max(fscale, s.state().f[i].norm());
+  }
+  CHECK(same);
+  CHECK(a.stress() == b.stress());
+  CHECK(a.stress() == c.stress());
+  CHECK(dmax <= 1e-9 * fscale); // and the serial sums up to round-off
+}
+
+TEST_CASE("threads: a smaller team than requested gives the full team's result") {
   // Inside another parallel region (nesting off) the runtime gives one thread: a simulation
-  // configured for two must then run the one-thread path, bitwise, and lose no particle.
-  auto s = sheared(1, 0);
+  // configured for two must then run every force part on that thread, bitwise as two would,
+  // and lose no particle.
+  auto s = sheared(2, 0);
   for (int k = 0; k < 20; ++k)
     s.step();
   gdem::particles<double>::vec_array f, v, x;

@@ -25,9 +25,11 @@
 #include "gdem/neighbour/concepts.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <sstream>
 #include <type_traits>
 #include <utility>
@@ -46,7 +48,8 @@ struct step_options {
   T flip_threshold = T(0.6); ///< flip when |tilt| exceeds this fraction of its length
   bool flips = true;         ///< lattice reduction on (keep the cell reduced in unbounded shear)
   T max_dt_omega = T(0.5);   ///< reject dt * omega_max above this (Verlet is unstable at 2)
-  unsigned threads = 1;      ///< force-loop threads (OpenMP); results depend on this count only
+  unsigned threads = 1; ///< OpenMP threads; results depend on force_parts() (see plan_parts), not
+                        ///< on this count once n >= 625 x threads
   /// Spatially sort particles every this many neighbour-list builds (0: never; builds as the
   /// strategy's rebuild_count() counts them). Sorting changes particle slots (ids stay;
   /// histories follow ids): off by default so slots are stable.
@@ -177,7 +180,7 @@ public:
     const T g00 = dt * hmid_inv(0, 0), g01 = dt * hmid_inv(0, 1), g02 = dt * hmid_inv(0, 2),
             g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
     kinetic_fresh_ = false; // the kick below changes the velocities
-    motion_.assign(static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
+    motion_.assign(particle_slots(), T(0));
     for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
       T ds2max = 0; // the largest reduced step, for the neighbour strategy's rebuild test
       T* v = p_.v.data()->data();
@@ -235,15 +238,17 @@ public:
         flip();
     }
     // The second half kick; for ensembles that read the stress it also sums the kinetic tensor
-    // sum m v' (x) v' (six components, per thread, reduced in thread order). One thread applies
-    // it inside the force pass to each particle as soon as its force is complete (bitwise the
-    // same arithmetic and order as a separate pass, while the particle is still in cache).
+    // sum m v' (x) v' (six components per slot of for_particles or force chunk, reduced in slot
+    // order). The force pass applies it to each particle as soon as its force is complete (one
+    // thread: bitwise the same arithmetic and order as a separate pass, while the particle is
+    // still in cache).
     const kick_coefficients kc{h, moving, s00, s01, s02, s11, s12, s22};
-    kinetic_parts_.assign(6 * static_cast<std::size_t>(std::max(1u, opt_.threads)), T(0));
-    if (!compute_forces(opt_.dt, &kc))
+    if (!compute_forces(opt_.dt, &kc)) {
+      kinetic_parts_.assign(6 * particle_slots(), T(0));
       for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
         end_kick(i0, i1, kc, &kinetic_parts_[6 * thread]);
       });
+    }
     kinetic_fresh_ = ensemble_uses_stress();
     {
       const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
@@ -372,6 +377,10 @@ private:
     const bool zeroed = forces_zeroed_;
     forces_zeroed_ = false;
     const int nt = threads_for(pairs_.size());
+    if (nt > 1 && chunk_.empty())
+      plan_parts();
+    if (kick)
+      kinetic_parts_.assign(6 * (nt > 1 ? chunk_.size() - 1 : 1), T(0));
     auto serial = [&] {
       pair_totals tot;
       const bool fuse = kick != nullptr && rows_ordered_;
@@ -388,81 +397,7 @@ private:
     };
     if (nt <= 1)
       return serial();
-    // Deterministic threads: thread t owns a contiguous range of particles holding about 1/nt of
-    // the list's rows plus particles (work_split: a function of the list, so the partition and
-    // the result depend on the thread count only) and the list rows of its particles. It writes
-    // forces on particles it owns directly into p_.f / p_.torque and defers those on other threads'
-    // particles; after a barrier each thread adds the deferred contributions to its particles in
-    // thread order. With spatial sorting few pairs cross the partition, and the result depends on
-    // the thread count only.
-    buffers_.resize(static_cast<std::size_t>(nt));
-    busy_.assign(static_cast<std::size_t>(nt), 0.0);
-    std::vector<pair_totals> tot(static_cast<std::size_t>(nt));
-    bool short_team = false; // the runtime gave fewer threads (OMP_DYNAMIC, limits, nesting)
-#if defined(_OPENMP)
-#pragma omp parallel num_threads(nt)
-#endif
-    {
-#if defined(_OPENMP)
-      const int t = omp_get_thread_num();
-      const int team = omp_get_num_threads();
-#else
-      const int t = 0;
-      const int team = 1;
-#endif
-      if (team != nt) { // the same for every thread of the team: none enters the barriers below
-        if (t == 0)
-          short_team = true;
-      } else {
-        auto& b = buffers_[static_cast<std::size_t>(t)];
-        const std::size_t i0 =
-            work_split(static_cast<std::size_t>(t), static_cast<std::size_t>(nt));
-        const std::size_t i1 =
-            work_split(static_cast<std::size_t>(t + 1), static_cast<std::size_t>(nt));
-        if (!zeroed)
-          for (std::size_t i = i0; i < i1; ++i) {
-            p_.f[i].setZero();
-            p_.torque[i].setZero();
-          }
-        b.deferred.clear();
-#if defined(_OPENMP)
-#pragma omp barrier
-#endif
-        const auto t_start = std::chrono::steady_clock::now();
-        accumulate(i0, i1, p_.f.data(), p_.torque.data(), false, history_dt,
-                   tot[static_cast<std::size_t>(t)], b.contacts, i0, i1, &b.deferred);
-        if (timing_)
-          busy_[static_cast<std::size_t>(t)] =
-              std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-#if defined(_OPENMP)
-#pragma omp barrier
-#endif
-        for (const auto& other : buffers_)
-          for (const deferred_force& d : other.deferred)
-            if (d.j >= i0 && d.j < i1) {
-              p_.f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
-              p_.torque[d.j] += vec3<T>(d.tx, d.ty, d.tz);
-            }
-        // The thread's particles are complete: their end-of-step kick, in the same region.
-        if (kick)
-          end_kick(i0, i1, *kick, &kinetic_parts_[6 * static_cast<std::size_t>(t)]);
-      }
-    }
-    if (short_team)
-      return serial();
-    if (timing_) {
-      const double slowest = *std::max_element(busy_.begin(), busy_.end());
-      for (const double x : busy_)
-        timings_.force_wait += slowest - x;
-    }
-    virial_.setZero();
-    contacts_ = force_bearing_ = 0;
-    for (const auto& x : tot) {
-      virial_ += x.virial;
-      contacts_ += x.touching;
-      force_bearing_ += x.bearing;
-    }
-    return kick != nullptr;
+    return parted_forces(nt, zeroed, history_dt, kick);
   }
 
 public:
@@ -497,9 +432,12 @@ public:
   }
 
   // ---- observables ------------------------------------------------------------------------------
-  [[nodiscard]] const particles<T>& state() const noexcept {
-    return p_;
+  /// Parts of the threaded force pass (0: one thread; see plan_parts): the result depends on
+  /// this number, not on the thread count.
+  [[nodiscard]] std::size_t force_parts() const noexcept {
+    return chunk_.empty() ? 0 : chunk_.size() - 1;
   }
+  [[nodiscard]] const particles<T>& state() const noexcept { return p_; }
   /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
   [[nodiscard]] particles<T>& state() noexcept {
     kinetic_fresh_ = false;
@@ -515,70 +453,30 @@ public:
     compute_forces();
     compute_stress();
   }
-  [[nodiscard]] const triclinic_cell<T>& cell() const noexcept {
-    return cell_;
-  }
+  [[nodiscard]] const triclinic_cell<T>& cell() const noexcept { return cell_; }
   /// Make the current cell the reference of the deformation gradient (F = I from now on).
-  void reset_deformation_reference() {
-    cell_.reset(cell_.h());
-  }
-  [[nodiscard]] const Law& law() const noexcept {
-    return law_;
-  }
-  [[nodiscard]] Ensemble& ensemble() noexcept {
-    return ens_;
-  }
-  [[nodiscard]] const Ensemble& ensemble() const noexcept {
-    return ens_;
-  }
-  [[nodiscard]] const Neighbour& neighbour() const noexcept {
-    return nb_;
-  }
-  [[nodiscard]] const pair_vector& pairs() const noexcept {
-    return pairs_;
-  }
-  [[nodiscard]] const contact_history<Law>& history() const noexcept {
-    return history_;
-  }
-  [[nodiscard]] const step_options<T>& options() const noexcept {
-    return opt_;
-  }
+  void reset_deformation_reference() { cell_.reset(cell_.h()); }
+  [[nodiscard]] const Law& law() const noexcept { return law_; }
+  [[nodiscard]] Ensemble& ensemble() noexcept { return ens_; }
+  [[nodiscard]] const Ensemble& ensemble() const noexcept { return ens_; }
+  [[nodiscard]] const Neighbour& neighbour() const noexcept { return nb_; }
+  [[nodiscard]] const pair_vector& pairs() const noexcept { return pairs_; }
+  [[nodiscard]] const contact_history<Law>& history() const noexcept { return history_; }
+  [[nodiscard]] const step_options<T>& options() const noexcept { return opt_; }
   /// Optional wall-time split of the step (off by default; see step_timings).
-  void enable_timings(bool on) noexcept {
-    timing_ = on;
-  }
-  void reset_timings() noexcept {
-    timings_ = {};
-  }
-  [[nodiscard]] const step_timings& timings() const noexcept {
-    return timings_;
-  }
-  [[nodiscard]] T dt() const noexcept {
-    return opt_.dt;
-  }
-  [[nodiscard]] T time() const noexcept {
-    return time_;
-  }
-  [[nodiscard]] std::uint64_t step_count() const noexcept {
-    return steps_;
-  }
-  [[nodiscard]] std::size_t flip_count() const noexcept {
-    return flips_;
-  }
-  [[nodiscard]] T contact_cutoff() const noexcept {
-    return cutoff_;
-  }
+  void enable_timings(bool on) noexcept { timing_ = on; }
+  void reset_timings() noexcept { timings_ = {}; }
+  [[nodiscard]] const step_timings& timings() const noexcept { return timings_; }
+  [[nodiscard]] T dt() const noexcept { return opt_.dt; }
+  [[nodiscard]] T time() const noexcept { return time_; }
+  [[nodiscard]] std::uint64_t step_count() const noexcept { return steps_; }
+  [[nodiscard]] std::size_t flip_count() const noexcept { return flips_; }
+  [[nodiscard]] T contact_cutoff() const noexcept { return cutoff_; }
   /// Touching pairs (overlap > 0) and force-bearing ones (F_n > 0) at the last force evaluation.
-  [[nodiscard]] std::size_t contact_count() const noexcept {
-    return contacts_;
-  }
-  [[nodiscard]] std::size_t force_bearing_count() const noexcept {
-    return force_bearing_;
-  }
+  [[nodiscard]] std::size_t contact_count() const noexcept { return contacts_; }
+  [[nodiscard]] std::size_t force_bearing_count() const noexcept { return force_bearing_; }
   /// sum over contacts of r_ij (x) f_ij (not divided by V, not symmetrised).
-  [[nodiscard]] const mat3<T>& contact_virial() const noexcept {
-    return virial_;
-  }
+  [[nodiscard]] const mat3<T>& contact_virial() const noexcept { return virial_; }
   /// sum_i m_i v'_i (x) v'_i.
   [[nodiscard]] mat3<T> kinetic_tensor() const {
     mat3<T> k = mat3<T>::Zero();
@@ -594,9 +492,7 @@ public:
     }
     return sigma_;
   }
-  [[nodiscard]] T pressure() const {
-    return stress().trace() / T(3);
-  }
+  [[nodiscard]] T pressure() const { return stress().trace() / T(3); }
 
   [[nodiscard]] T translational_energy() const {
     T e = 0;
@@ -634,9 +530,7 @@ public:
     return translational_energy() + rotational_energy() + potential_energy();
   }
   /// Extended energy: particle energy + the ensemble's cell terms (THEORY.md section 4).
-  [[nodiscard]] T extended_energy() const {
-    return energy() + ens_.cell_energy(cell_);
-  }
+  [[nodiscard]] T extended_energy() const { return energy() + ens_.cell_energy(cell_); }
   /// sum_i m_i v'_i.
   [[nodiscard]] vec3<T> momentum() const {
     vec3<T> m = vec3<T>::Zero();
@@ -644,9 +538,7 @@ public:
       m += p_.mass[i] * p_.v[i];
     return m;
   }
-  [[nodiscard]] T solid_volume_fraction() const {
-    return p_.total_solid_volume() / cell_.volume();
-  }
+  [[nodiscard]] T solid_volume_fraction() const { return p_.total_solid_volume() / cell_.volume(); }
 
 private:
   struct pair_totals {
@@ -655,6 +547,8 @@ private:
   };
   /// Scratch of one kernel batch (see accumulate): structure of arrays, one lane per contact.
   static constexpr std::size_t batch_size = 64;
+  /// Threads: particles per part of the force pass (at most max_parts parts; see plan_parts).
+  static constexpr std::size_t particles_per_part = 625, max_parts = 32;
   static constexpr std::size_t prefetch_ahead = 16; ///< pairs ahead for the position prefetch
   /// Prefetch partners' records when the arrays the kernel gathers from exceed this size
   /// (measured: no gain at 2.7e4 particles; -25% time at 1.25e5; +4% cost at 1e3).
@@ -673,9 +567,8 @@ private:
     std::size_t j;
     T fx, fy, fz, tx, ty, tz;
   };
-  struct force_buffer {
+  struct force_buffer { ///< per thread: kernel scratch
     std::vector<kernel_batch> contacts;
-    std::vector<deferred_force> deferred;
   };
 
   /// First particle of thread t of nt in the force pass: the smallest i with
@@ -696,6 +589,135 @@ private:
         hi = mid;
     }
     return lo;
+  }
+
+  /// Number of ranges for_particles runs over (and of the per-slot reductions).
+  [[nodiscard]] std::size_t particle_slots() const noexcept {
+    if (!chunk_.empty())
+      return chunk_.size() - 1;
+    return threads_for(4 * p_.size()) > 1 ? std::size_t(opt_.threads) : 1;
+  }
+
+  /// Threads: split the particles into P contiguous parts of about equal work (list rows plus
+  /// particles, work_split), P = n / particles_per_part within [threads, max_parts], so that
+  /// the threads can share the parts as they come free and a slower core takes fewer of them.
+  /// P does not depend on the thread count unless the system is small (n < threads x 625).
+  void plan_parts() {
+    const std::size_t n = p_.size();
+    const std::size_t nt = static_cast<std::size_t>(threads_for(pairs_.size()));
+    if (nt <= 1) {
+      chunk_.clear();
+      return;
+    }
+    const std::size_t parts = std::max(nt, std::min(max_parts, n / particles_per_part));
+    chunk_.resize(parts + 1);
+    for (std::size_t c = 0; c <= parts; ++c)
+      chunk_[c] = work_split(c, parts);
+    chunk_of_.resize(n);
+    for (std::size_t c = 0; c < parts; ++c)
+      for (std::size_t i = chunk_[c]; i < chunk_[c + 1]; ++i)
+        chunk_of_[i] = static_cast<std::uint32_t>(c);
+    defer_.resize(parts * parts);
+    claims_.resize(parts);
+  }
+
+  /// Thread t of a team of `team` runs body(c) for parts c: first its own parts, the t-th of
+  /// team contiguous blocks in ascending order (the same particles each pass and step, so they
+  /// stay in that core's cache), then, when done, the parts others have not yet claimed, from
+  /// the ends of their blocks (a slower core takes fewer). Every part runs once per `epoch`,
+  /// which must be new for each call within a parallel region and the same for all threads.
+  template <class Body>
+  void share_parts(std::size_t t, std::size_t team, std::uint64_t epoch, Body&& body) {
+    const std::size_t parts = chunk_.size() - 1;
+    const auto claim = [&](std::size_t c) {
+      std::uint64_t seen = claims_[c].load(std::memory_order_relaxed);
+      return seen != epoch &&
+             claims_[c].compare_exchange_strong(seen, epoch, std::memory_order_acq_rel);
+    };
+    for (std::size_t c = parts * t / team; c < parts * (t + 1) / team; ++c)
+      if (claim(c))
+        body(c);
+    for (std::size_t o = 1; o < team; ++o) {
+      const std::size_t u = (t + o) % team;
+      for (std::size_t c = parts * (u + 1) / team; c-- > parts * u / team;)
+        if (claim(c))
+          body(c);
+    }
+  }
+
+  /// The threaded force pass (deterministic: the result depends on the parts of plan_parts
+  /// only, not on which thread takes which part, nor on the thread count once P is fixed).
+  /// Part c's rows are evaluated with forces on its own particles written directly and those on
+  /// other parts' particles deferred to defer_[c * P + b]; after a barrier, each part b adds the
+  /// deferred forces in the order of their source parts a = 0, 1, ..., and its particles then
+  /// get the end-of-step kick while in cache. Both loops hand parts to threads as they come free
+  /// (omp dynamic schedule), and pair sums are added in part order.
+  bool parted_forces(int nt, bool zeroed, T history_dt, const kick_coefficients* kick) {
+    const std::size_t parts = chunk_.size() - 1;
+    const std::uint64_t e0 = (claim_epoch_ += 2) - 1;
+    chunk_tot_.assign(parts, pair_totals{});
+    buffers_.resize(static_cast<std::size_t>(nt));
+    busy_.assign(static_cast<std::size_t>(nt), 0.0);
+    vec3<T>* f = p_.f.data();
+    vec3<T>* tq = p_.torque.data();
+#if defined(_OPENMP)
+#pragma omp parallel num_threads(nt)
+#endif
+    {
+#if defined(_OPENMP)
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+#else
+      const std::size_t t = 0;
+#endif
+#if defined(_OPENMP)
+      const auto team = static_cast<std::size_t>(omp_get_num_threads());
+#else
+      const std::size_t team = 1;
+#endif
+      auto& scratch = buffers_[t].contacts;
+      double busy = 0;
+      share_parts(t, team, e0, [&](std::size_t a) {
+        const auto t_start = std::chrono::steady_clock::now();
+        const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
+        if (!zeroed)
+          for (std::size_t i = i0; i < i1; ++i) {
+            f[i].setZero();
+            tq[i].setZero();
+          }
+        for (std::size_t b = 0; b < parts; ++b)
+          defer_[a * parts + b].clear();
+        accumulate(i0, i1, f, tq, false, history_dt, chunk_tot_[a], scratch, i0, i1,
+                   &defer_[a * parts]);
+        if (timing_)
+          busy += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+      });
+      busy_[t] = busy;
+#if defined(_OPENMP)
+#pragma omp barrier
+#endif
+      share_parts(t, team, e0 + 1, [&](std::size_t b) {
+        for (std::size_t a = 0; a < parts; ++a)
+          for (const deferred_force& d : defer_[a * parts + b]) {
+            f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
+            tq[d.j] += vec3<T>(d.tx, d.ty, d.tz);
+          }
+        if (kick)
+          end_kick(chunk_[b], chunk_[b + 1], *kick, &kinetic_parts_[6 * b]);
+      });
+    }
+    if (timing_) {
+      const double slowest = *std::max_element(busy_.begin(), busy_.end());
+      for (const double x : busy_)
+        timings_.force_wait += slowest - x;
+    }
+    virial_.setZero();
+    contacts_ = force_bearing_ = 0;
+    for (const auto& x : chunk_tot_) {
+      virial_ += x.virial;
+      contacts_ += x.touching;
+      force_bearing_ += x.bearing;
+    }
+    return kick != nullptr;
   }
 
   int threads_for(std::size_t pairs) const noexcept {
@@ -733,9 +755,10 @@ private:
     return g;
   }
 
-  /// Run f(i0, i1) over the particles: one contiguous range per thread (static partition, so a
-  /// thread works on the same particles in every pass), or one range when single-threaded.
-  /// f may also take the thread index as a third argument.
+  /// Run f(i0, i1) over the particles in `particle_slots()` ranges: the force chunks, taken
+  /// by the threads as they come free (plan_parts); else one contiguous range per thread
+  /// (static partition); one range when single-threaded. f may also take the slot index as a
+  /// third argument: a slot is a fixed particle range, whichever thread runs it.
   template <class F>
   void for_particles(F&& f) {
     const std::size_t n = p_.size();
@@ -751,6 +774,14 @@ private:
       return;
     }
 #if defined(_OPENMP)
+    if (!chunk_.empty()) {
+      const std::uint64_t e = ++claim_epoch_;
+#pragma omp parallel num_threads(nt)
+      share_parts(static_cast<std::size_t>(omp_get_thread_num()),
+                  static_cast<std::size_t>(omp_get_num_threads()), e,
+                  [&](std::size_t c) { call(chunk_[c], chunk_[c + 1], c); });
+      return;
+    }
 #pragma omp parallel num_threads(nt)
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
@@ -791,6 +822,7 @@ private:
         history_.remap(*from);
       else
         history_.restore(pairs_, p_.id);
+      plan_parts();
     }
     force_rebuild_ = false;
   }
@@ -1039,10 +1071,10 @@ private:
             tj[1] += s.tjy[q];
             tj[2] += s.tjz[q];
           }
-        } else if constexpr (Law::needs_spin) {
-          deferred->push_back({j, -fx, -fy, -fz, s.tjx[q], s.tjy[q], s.tjz[q]});
+        } else if constexpr (Law::needs_spin) { // to the bucket of j's part
+          deferred[chunk_of_[j]].push_back({j, -fx, -fy, -fz, s.tjx[q], s.tjy[q], s.tjz[q]});
         } else {
-          deferred->push_back({j, -fx, -fy, -fz, T(0), T(0), T(0)});
+          deferred[chunk_of_[j]].push_back({j, -fx, -fy, -fz, T(0), T(0), T(0)});
         }
         if constexpr (Law::has_history) {
           if constexpr (lanes && vec_history)
@@ -1176,7 +1208,43 @@ private:
   bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
   bool rows_ordered_ = false;           ///< every list pair has i < j (a particle's rows come last)
   bool torques_zero_ = false; ///< all torques are zero (laws without spin; cleared by state())
-  std::vector<T> motion_;     ///< per thread: the largest |ds|^2 of the last drift pass
+  std::vector<T> motion_;     ///< per slot: the largest |ds|^2 of the last drift pass
+  // Threads (plan_parts): part c is the particle range [chunk_[c], chunk_[c + 1]) (empty: one
+  // thread); chunk_of_[i] is particle i's part; defer_[a * P + b] holds the forces of part a's
+  // pairs on particles of part b; chunk_tot_ the pair sums of each part.
+  std::vector<std::size_t> chunk_;
+  std::vector<std::uint32_t> chunk_of_;
+  std::vector<std::vector<deferred_force>> defer_;
+  std::vector<pair_totals> chunk_tot_;
+  /// Per part: the epoch it was last claimed in (share_parts). A copy starts unclaimed.
+  class part_claims {
+  public:
+    part_claims() = default;
+    part_claims(const part_claims& o) { resize(o.n_); }
+    part_claims& operator=(const part_claims& o) {
+      if (this != &o)
+        resize(o.n_);
+      return *this;
+    }
+    part_claims(part_claims&&) noexcept = default;
+    part_claims& operator=(part_claims&&) noexcept = default;
+    ~part_claims() = default;
+    void resize(std::size_t n) {
+      if (n == n_)
+        return;
+      a_ = n ? std::make_unique<std::atomic<std::uint64_t>[]>(n) : nullptr;
+      for (std::size_t c = 0; c < n; ++c)
+        a_[c].store(0, std::memory_order_relaxed);
+      n_ = n;
+    }
+    std::atomic<std::uint64_t>& operator[](std::size_t c) noexcept { return a_[c]; }
+
+  private:
+    std::unique_ptr<std::atomic<std::uint64_t>[]> a_;
+    std::size_t n_ = 0;
+  };
+  part_claims claims_;
+  std::uint64_t claim_epoch_ = 0;
   bool motion_noted_ = false; ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
@@ -1184,7 +1252,7 @@ private:
   mutable bool stress_current_ = false;
   T kinetic2_ = 0;
   mat3<T> kinetic_ = mat3<T>::Zero(); ///< sum m v' (x) v' at the last compute_stress()
-  std::vector<T> kinetic_parts_;      ///< per-thread sums of the end-of-step kick
+  std::vector<T> kinetic_parts_;      ///< per-slot sums of the end-of-step kick
   bool kinetic_fresh_ = false;        ///< kinetic_parts_ match the current velocities
   std::size_t contacts_ = 0, force_bearing_ = 0, flips_ = 0;
   std::uint64_t steps_ = 0;
