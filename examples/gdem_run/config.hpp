@@ -140,8 +140,8 @@ inline po::options_description describe(config& c) {
     ("run.dt_over_tc", po::value(&c.dt_over_tc)->default_value(c.dt_over_tc),
      "time step in units of the collision time tc [-], in (0, 0.2]")
     ("run.threads", po::value(&c.threads)->default_value(c.threads),
-     "OpenMP threads [-], in [1, 256]; results do not depend on the count when "
-     "particles >= 625 x threads (see docs/gdem-run.md)")
+     "OpenMP threads [-], in [1, 256]; results do not depend on the count while it is "
+     "<= min(32, particles / 625) (see docs/gdem-run.md)")
     ("run.sort_every", po::value(&c.sort_every)->default_value(c.sort_every),
      "spatially sort particles every this many neighbour-list builds [-], 0 = never")
     ("run.max_inertial_number", po::value(&c.max_inertial_number)->default_value(c.max_inertial_number),

@@ -73,7 +73,7 @@ TEST_CASE("threads: the result depends on the force parts, not on the thread cou
   for (std::size_t i = 0; i < a.state().size(); ++i) {
     same = same && a.state().f[i] == b.state().f[i] && a.state().f[i] == c.state().f[i] &&
            a.state().v[i] == b.state().v[i] && a.state().v[i] == c.state().v[i] &&
-           a.state().s[i] == c.state().s[i];
+           a.state().s[i] == b.state().s[i] && a.state().s[i] == c.state().s[i];
     dmax = std::max(dmax, (a.state().f[i] - s.state().f[i]).norm());
     fscale = std::max(fscale, s.state().f[i].norm());
   }
@@ -81,6 +81,34 @@ TEST_CASE("threads: the result depends on the force parts, not on the thread cou
   CHECK(a.stress() == b.stress());
   CHECK(a.stress() == c.stress());
   CHECK(dmax <= 1e-9 * fscale); // and the serial sums up to round-off
+}
+
+TEST_CASE("threads: a copied, assigned or moved simulation steps as the original") {
+  // The parts are claimed per pass by epoch; a copy must not inherit claims that make it skip
+  // parts (it would silently miss the drift or forces of whole particle ranges).
+  auto a = sheared(2, 1, 3000);
+  a.refresh(); // two claim epochs, a step takes three: b's last claims are a's next epoch
+  auto b = sheared(2, 1, 3000);
+  b.step();
+  REQUIRE(a.force_parts() == b.force_parts());
+  b = a;
+  auto c = a;
+  auto d = std::move(c);
+  c = a; // a moved-from simulation, assigned again
+  for (int k = 0; k < 3; ++k) {
+    a.step();
+    b.step();
+    c.step();
+    d.step();
+  }
+  bool same = true;
+  for (std::size_t i = 0; i < a.state().size(); ++i)
+    for (const auto* x : {&b, &c, &d})
+      same = same && x->state().s[i] == a.state().s[i] && x->state().v[i] == a.state().v[i] &&
+             x->state().f[i] == a.state().f[i];
+  CHECK(same);
+  CHECK(b.stress() == a.stress());
+  CHECK(d.stress() == a.stress());
 }
 
 TEST_CASE("threads: a smaller team than requested gives the full team's result") {

@@ -49,7 +49,7 @@ struct step_options {
   bool flips = true;         ///< lattice reduction on (keep the cell reduced in unbounded shear)
   T max_dt_omega = T(0.5);   ///< reject dt * omega_max above this (Verlet is unstable at 2)
   unsigned threads = 1; ///< OpenMP threads; results depend on force_parts() (see plan_parts), not
-                        ///< on this count once n >= 625 x threads
+                        ///< on this count while threads <= min(32, n / 625)
   /// Spatially sort particles every this many neighbour-list builds (0: never; builds as the
   /// strategy's rebuild_count() counts them). Sorting changes particle slots (ids stay;
   /// histories follow ids): off by default so slots are stable.
@@ -562,7 +562,7 @@ private:
     std::uint32_t k[B];
     typename Law::history_type h[B];
   };
-  /// A force and torque on particle j from a pair processed by another thread.
+  /// A force and torque on particle j from a pair of another force part (parted_forces).
   struct deferred_force {
     std::size_t j;
     T fx, fy, fz, tx, ty, tz;
@@ -601,7 +601,7 @@ private:
   /// Threads: split the particles into P contiguous parts of about equal work (list rows plus
   /// particles, work_split), P = n / particles_per_part within [threads, max_parts], so that
   /// the threads can share the parts as they come free and a slower core takes fewer of them.
-  /// P does not depend on the thread count unless the system is small (n < threads x 625).
+  /// P, and so the result, does not depend on the thread count while threads <= min(32, n / 625).
   void plan_parts() {
     const std::size_t n = p_.size();
     const std::size_t nt = static_cast<std::size_t>(threads_for(pairs_.size()));
@@ -651,13 +651,13 @@ private:
   /// other parts' particles deferred to defer_[c * P + b]; after a barrier, each part b adds the
   /// deferred forces in the order of their source parts a = 0, 1, ..., and its particles then
   /// get the end-of-step kick while in cache. Both loops hand parts to threads as they come free
-  /// (omp dynamic schedule), and pair sums are added in part order.
+  /// (share_parts), and pair sums are added in part order.
   bool parted_forces(int nt, bool zeroed, T history_dt, const kick_coefficients* kick) {
     const std::size_t parts = chunk_.size() - 1;
     const std::uint64_t e0 = (claim_epoch_ += 2) - 1;
     chunk_tot_.assign(parts, pair_totals{});
     buffers_.resize(static_cast<std::size_t>(nt));
-    busy_.assign(static_cast<std::size_t>(nt), 0.0);
+    busy_.assign(static_cast<std::size_t>(nt), -1.0); // -1: not in the team
     vec3<T>* f = p_.f.data();
     vec3<T>* tq = p_.torque.data();
 #if defined(_OPENMP)
@@ -708,7 +708,8 @@ private:
     if (timing_) {
       const double slowest = *std::max_element(busy_.begin(), busy_.end());
       for (const double x : busy_)
-        timings_.force_wait += slowest - x;
+        if (x >= 0)
+          timings_.force_wait += slowest - x;
     }
     virial_.setZero();
     contacts_ = force_bearing_ = 0;
@@ -860,7 +861,7 @@ private:
 
   /// The force kernel over the rows [r0, r1) of the pair list (grouped by first index, `row_`):
   /// forces and torques into f/tq (zeroed first when `zero`), contact virial and counts into tot.
-  /// Forces on particles j outside [own0, own1) go to `deferred` (threads; see compute_forces).
+  /// Forces on particles j outside [own0, own1) go to deferred[part of j] (see parted_forces).
   /// The list is consumed in batches of up to `batch_size` touching pairs, each in four passes:
   ///   1. distances of the next pairs (positions, radii) until the batch is full: a touching
   ///      pair is appended (written unconditionally, kept by advancing the count) with its
@@ -1220,18 +1221,26 @@ private:
   class part_claims {
   public:
     part_claims() = default;
-    part_claims(const part_claims& o) { resize(o.n_); }
+    part_claims(const part_claims& o) { reset(o.n_); }
     part_claims& operator=(const part_claims& o) {
       if (this != &o)
-        resize(o.n_);
+        reset(o.n_); // the epochs of the copied simulation's counter must all be new here
       return *this;
     }
-    part_claims(part_claims&&) noexcept = default;
-    part_claims& operator=(part_claims&&) noexcept = default;
+    part_claims(part_claims&& o) noexcept : a_(std::move(o.a_)), n_(std::exchange(o.n_, 0)) {}
+    part_claims& operator=(part_claims&& o) noexcept {
+      a_ = std::move(o.a_);
+      n_ = std::exchange(o.n_, 0);
+      return *this;
+    }
     ~part_claims() = default;
+    /// n parts; keeps the claims when the count is unchanged (within one simulation).
     void resize(std::size_t n) {
-      if (n == n_)
-        return;
+      if (n != n_ || !a_)
+        reset(n);
+    }
+    /// n parts, all unclaimed.
+    void reset(std::size_t n) {
       a_ = n ? std::make_unique<std::atomic<std::uint64_t>[]>(n) : nullptr;
       for (std::size_t c = 0; c < n; ++c)
         a_[c].store(0, std::memory_order_relaxed);
