@@ -21,7 +21,9 @@
 # options, e.g. "--neighbour verlet_list" for the single-level list), SAME_STATE (1, the default: gdem times
 # LAMMPS's own prepared configuration, converted by LAMMPS's write_data, instead of its own; the
 # contact histories then start at zero; 0: each code times its own prepared state),
-# GDEM_BIN (default <repo>/build/perf/benchmarks/shear_throughput), LMP (default lmp).
+# GDEM_BIN (default <repo>/build/perf/benchmarks/shear_throughput), LMP (default lmp),
+# LMP_LAUNCH (a command prefix for the timed LAMMPS runs only; e.g. to compare on two cores:
+# LMP_LAUNCH="mpirun --allow-run-as-root -np 2" GDEM_ARGS="--threads 2").
 # Build gdem first:
 #   cmake -S . -B build/perf -DCMAKE_BUILD_TYPE=Release -DGDEM_BUILD_BENCHMARKS=ON \
 #         -DGDEM_BUILD_TESTS=OFF -DGDEM_BUILD_EXAMPLES=OFF
@@ -37,6 +39,7 @@ ROOT=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
 ANCHORS=${LAMMPS_ANCHORS:-$ROOT/../shared/anchors/lammps}
 GDEM_BIN=${GDEM_BIN:-$ROOT/build/perf/benchmarks/shear_throughput}
 LMP=${LMP:-lmp}
+read -r -a LMP_PREFIX <<< "${LMP_LAUNCH:-}"
 WORK=${WORK:-/tmp/gdem_vs_lammps}
 NLIST=${NLIST:-2000}
 REPS=${REPS:-3}
@@ -79,11 +82,12 @@ def count(label):
     m = re.search(label + r"\s*=\s*(\d+)", tail)
     return m.group(1) if m else "nan"
 thermo = text[:text.rfind("Loop time of")].strip().splitlines()[-1].split()
-cpu = re.search(r"([0-9.]+)% CPU use", tail)
+# LAMMPS prints the CPU use per MPI task: times the tasks, like gdem's whole-process figure
+cpu = re.search(r"([0-9.]+)% CPU use with (\d+) MPI tasks x (\d+)", tail)
+cpu_all = "%.1f" % (float(cpu.group(1)) * int(cpu.group(2)) * int(cpu.group(3))) if cpu else "nan"
 print("%.4e %.3f %d %s %s %s %s %s %s %s %s" % (atoms * steps / loop, loop, steps,
       count("Neighbor list builds"), count("Dangerous builds"),
-      pct("Pair"), pct("Neigh"), pct("Comm"), pct("Modify"), thermo[-1],
-      cpu.group(1) if cpu else "nan"))
+      pct("Pair"), pct("Neigh"), pct("Comm"), pct("Modify"), thermo[-1], cpu_all))
 EOF
 }
 
@@ -96,7 +100,7 @@ gdem_parse() {
 
 {
   echo "# vs_lammps.sh $(date -u +%FT%TZ) host: $(env -u OMP_NUM_THREADS nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
-  echo "# LAMMPS: $("$LMP" -h | sed -n 2p | sed 's/^ *//') (1 rank, newton off, OMP_NUM_THREADS=1)"
+  echo "# LAMMPS: $("$LMP" -h | sed -n 2p | sed 's/^ *//') (${LMP_LAUNCH:-1 rank}, newton off, OMP_NUM_THREADS=1)"
   echo "# gdem: $GDEM_BIN $GDEM_ARGS ($(git -C "$ROOT" rev-parse --short HEAD)$(git -C "$ROOT" diff --quiet HEAD -- include benchmarks || echo '+local changes'))"
   echo "# phi=$PHI mu_s=$MU erate=$ERATE skin=$SKIN ATOMSTEPS=$ATOMSTEPS REPS=$REPS SAME_STATE=$SAME_STATE; load at start: $(cut -d' ' -f1-3 /proc/loadavg)"
   echo "# lammps columns: atom-steps/s loop_s steps neigh_builds dangerous Pair% Neigh% Comm% Modify% Z CPU%"
@@ -132,7 +136,7 @@ for N in $NLIST; do
   cpuratios=()
   for rep in $(seq 1 "$REPS"); do
     run_lammps() {
-      "$LMP" -in "$ANCHORS/bench.in" -var rfile "$RESTART" -var nsteps "$NSTEPS" \
+      "${LMP_PREFIX[@]}" "$LMP" -in "$ANCHORS/bench.in" -var rfile "$RESTART" -var nsteps "$NSTEPS" \
         -var erate $ERATE -var skin $SKIN -var newton off -log lammps_N${N}_r$rep.log \
         -screen none < /dev/null > /dev/null
     }
