@@ -677,7 +677,8 @@ private:
       auto& scratch = buffers_[t].contacts;
       double busy = 0;
       share_parts(t, team, e0, [&](std::size_t a) {
-        const auto t_start = std::chrono::steady_clock::now();
+        const auto t_start =
+            timing_ ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
         const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
         if (!zeroed)
           for (std::size_t i = i0; i < i1; ++i) {
