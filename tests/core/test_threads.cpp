@@ -145,6 +145,33 @@ TEST_CASE("threads: a smaller team than requested gives the full team's result")
   CHECK(stress == s.stress());
 }
 
+TEST_CASE("threads: the blocks of parts follow the shares the threads take") {
+  std::vector<std::size_t> bounds, ran{8, 8};
+  std::vector<double> share;
+  gdem::detail::adapt_blocks(bounds, share, ran, 16); // first call: equal blocks
+  CHECK(bounds == std::vector<std::size_t>{0, 8, 16});
+  // Thread 0 persistently takes 10 of 16 parts (it is the faster core): its block grows to 10.
+  ran = {10, 6};
+  for (int k = 0; k < 40; ++k)
+    gdem::detail::adapt_blocks(bounds, share, ran, 16);
+  CHECK(bounds == std::vector<std::size_t>{0, 10, 16});
+  // Shares flickering by one part around the boundary do not move it (hysteresis).
+  for (int k = 0; k < 40; ++k) {
+    ran = k % 2 ? std::vector<std::size_t>{11, 5} : std::vector<std::size_t>{9, 7};
+    gdem::detail::adapt_blocks(bounds, share, ran, 16);
+    REQUIRE(bounds == std::vector<std::size_t>{0, 10, 16});
+  }
+  // A thread that takes nothing keeps one part; three threads, one twice as fast.
+  ran = {16, 0};
+  for (int k = 0; k < 40; ++k)
+    gdem::detail::adapt_blocks(bounds, share, ran, 16);
+  CHECK(bounds == std::vector<std::size_t>{0, 15, 16});
+  ran = {8, 4, 4};
+  for (int k = 0; k < 40; ++k)
+    gdem::detail::adapt_blocks(bounds, share, ran, 16);
+  CHECK(bounds == std::vector<std::size_t>{0, 8, 12, 16});
+}
+
 TEST_CASE("spatial sorting keeps ids, histories and the physics") {
   auto a = sheared(1, 0), b = sheared(1, 1); // b sorts at every list build
   for (int k = 0; k < 300; ++k) {

@@ -102,6 +102,40 @@ private:
   double* acc_;
   std::chrono::steady_clock::time_point t0_{};
 };
+
+/// Threads' blocks of force parts (simulation::share_parts): thread t owns the parts
+/// [bounds[t], bounds[t + 1]) of `parts`. After a pass in which thread t ran ran[t] parts (its
+/// own and those it took from others), move the blocks towards the smoothed shares (share, in
+/// parts, updated here): a boundary moves only when its target is at least 0.75 part away (a
+/// part flickering between two owners would move its data between caches every pass), and
+/// every block keeps at least one part. With bounds not sized for the team, starts from equal
+/// blocks. Needs parts >= team >= 1.
+inline void adapt_blocks(std::vector<std::size_t>& bounds, std::vector<double>& share,
+                         const std::vector<std::size_t>& ran, std::size_t parts) {
+  const std::size_t team = ran.size();
+  if (bounds.size() != team + 1 || share.size() != team || bounds.back() != parts) {
+    bounds.resize(team + 1);
+    share.assign(team, double(parts) / double(team));
+    for (std::size_t t = 0; t <= team; ++t)
+      bounds[t] = parts * t / team;
+    return;
+  }
+  double total = 0;
+  for (std::size_t t = 0; t < team; ++t) {
+    share[t] = 0.75 * share[t] + 0.25 * double(ran[t]);
+    total += share[t];
+  }
+  if (!(total > 0))
+    return;
+  double cum = 0;
+  for (std::size_t t = 1; t < team; ++t) {
+    cum += share[t - 1];
+    const double target = double(parts) * cum / total;
+    if (std::abs(target - double(bounds[t])) >= 0.75)
+      bounds[t] = static_cast<std::size_t>(std::lround(target));
+    bounds[t] = std::clamp(bounds[t], bounds[t - 1] + 1, parts - (team - t));
+  }
+}
 } // namespace detail
 
 template <contact_law Law, ensemble Ensemble, neighbour_strategy Neighbour>
@@ -619,30 +653,45 @@ private:
         chunk_of_[i] = static_cast<std::uint32_t>(c);
     defer_.resize(parts * parts);
     claims_.resize(parts);
+    own_.clear(); // equal blocks until adapt_blocks has seen a pass
+  }
+
+  /// First part of thread t's block in a team of `team` (t = team: the part count).
+  [[nodiscard]] std::size_t block_begin(std::size_t t, std::size_t team) const noexcept {
+    const std::size_t parts = chunk_.size() - 1;
+    if (own_.size() == team + 1)
+      return own_[t];
+    return parts * t / team;
   }
 
   /// Thread t of a team of `team` runs body(c) for parts c: first its own parts, the t-th of
-  /// team contiguous blocks in ascending order (the same particles each pass and step, so they
-  /// stay in that core's cache), then, when done, the parts others have not yet claimed, from
-  /// the ends of their blocks (a slower core takes fewer). Every part runs once per `epoch`,
-  /// which must be new for each call within a parallel region and the same for all threads.
+  /// team contiguous blocks (block_begin) in ascending order (the same particles each pass and
+  /// step, so they stay in that core's cache), then, when done, the parts others have not yet
+  /// claimed, from the ends of their blocks (a slower core takes fewer). Every part runs once
+  /// per `epoch`, which must be new for each call within a parallel region and the same for all
+  /// threads. Returns the number of parts this thread ran.
   template <class Body>
-  void share_parts(std::size_t t, std::size_t team, std::uint64_t epoch, Body&& body) {
-    const std::size_t parts = chunk_.size() - 1;
+  std::size_t share_parts(std::size_t t, std::size_t team, std::uint64_t epoch, Body&& body) {
     const auto claim = [&](std::size_t c) {
       std::uint64_t seen = claims_[c].load(std::memory_order_relaxed);
       return seen != epoch &&
              claims_[c].compare_exchange_strong(seen, epoch, std::memory_order_acq_rel);
     };
-    for (std::size_t c = parts * t / team; c < parts * (t + 1) / team; ++c)
-      if (claim(c))
+    std::size_t ran = 0;
+    for (std::size_t c = block_begin(t, team); c < block_begin(t + 1, team); ++c)
+      if (claim(c)) {
         body(c);
+        ++ran;
+      }
     for (std::size_t o = 1; o < team; ++o) {
       const std::size_t u = (t + o) % team;
-      for (std::size_t c = parts * (u + 1) / team; c-- > parts * u / team;)
-        if (claim(c))
+      for (std::size_t c = block_begin(u + 1, team); c-- > block_begin(u, team);)
+        if (claim(c)) {
           body(c);
+          ++ran;
+        }
     }
+    return ran;
   }
 
   /// The threaded force pass (deterministic: the result depends on the parts of plan_parts
@@ -658,6 +707,8 @@ private:
     chunk_tot_.assign(parts, pair_totals{});
     buffers_.resize(static_cast<std::size_t>(nt));
     busy_.assign(static_cast<std::size_t>(nt), -1.0); // -1: not in the team
+    ran_.assign(static_cast<std::size_t>(nt), 0);
+    std::size_t team_size = 1;
     vec3<T>* f = p_.f.data();
     vec3<T>* tq = p_.torque.data();
 #if defined(_OPENMP)
@@ -674,9 +725,11 @@ private:
 #else
       const std::size_t team = 1;
 #endif
+      if (t == 0)
+        team_size = team;
       auto& scratch = buffers_[t].contacts;
       double busy = 0;
-      share_parts(t, team, e0, [&](std::size_t a) {
+      ran_[t] = share_parts(t, team, e0, [&](std::size_t a) {
         const auto t_start =
             timing_ ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
         const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
@@ -705,6 +758,10 @@ private:
         if (kick)
           end_kick(chunk_[b], chunk_[b + 1], *kick, &kinetic_parts_[6 * b]);
       });
+    }
+    if (team_size > 1 && parts >= team_size) {
+      ran_.resize(team_size);
+      detail::adapt_blocks(own_, share_, ran_, parts);
     }
     if (timing_) {
       const double slowest = *std::max_element(busy_.begin(), busy_.end());
@@ -1242,19 +1299,27 @@ private:
     }
     /// n parts, all unclaimed.
     void reset(std::size_t n) {
-      a_ = n ? std::make_unique<std::atomic<std::uint64_t>[]>(n) : nullptr;
+      a_ = n ? std::make_unique<slot[]>(n) : nullptr;
       for (std::size_t c = 0; c < n; ++c)
-        a_[c].store(0, std::memory_order_relaxed);
+        a_[c].epoch.store(0, std::memory_order_relaxed);
       n_ = n;
     }
-    std::atomic<std::uint64_t>& operator[](std::size_t c) noexcept { return a_[c]; }
+    std::atomic<std::uint64_t>& operator[](std::size_t c) noexcept { return a_[c].epoch; }
 
   private:
-    std::unique_ptr<std::atomic<std::uint64_t>[]> a_;
+    struct alignas(64) slot { // one cache line each: claims of different parts do not collide
+      std::atomic<std::uint64_t> epoch;
+    };
+    std::unique_ptr<slot[]> a_;
     std::size_t n_ = 0;
   };
   part_claims claims_;
   std::uint64_t claim_epoch_ = 0;
+  // The threads' blocks of parts (share_parts): thread t owns [own_[t], own_[t + 1]) (empty:
+  // equal blocks); share_ the smoothed number of parts each took, ran_ those of the last pass.
+  std::vector<std::size_t> own_;
+  std::vector<double> share_;
+  std::vector<std::size_t> ran_;
   bool motion_noted_ = false; ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
