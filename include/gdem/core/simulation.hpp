@@ -215,6 +215,7 @@ public:
             g11 = dt * hmid_inv(1, 1), g12 = dt * hmid_inv(1, 2), g22 = dt * hmid_inv(2, 2);
     kinetic_fresh_ = false; // the kick below changes the velocities
     motion_.assign(particle_slots(), T(0));
+    const bool exclusive = threads_share_lines();
     for_particles([&](std::size_t i0, std::size_t i1, std::size_t thread) {
       T ds2max = 0; // the largest reduced step, for the neighbour strategy's rebuild test
       T* v = p_.v.data()->data();
@@ -223,6 +224,10 @@ public:
       T* f = p_.f.data()->data();
       T* tq = p_.torque.data()->data();
       for (std::size_t i = i0; i < i1; ++i) {
+        if (exclusive && i % 8 == 0 && i + exclusive_ahead < i1)
+          for (T* a : {s, v, w})
+            for (std::size_t q = 0; q < 3; ++q) // 8 particles: 24 T, three lines for double
+              detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q);
         T vx = v[3 * i], vy = v[3 * i + 1], vz = v[3 * i + 2];
         if (moving) { // the thermostat-free scaling exp(-(L + ...) dt/2), upper triangular
           vx = s00 * vx + s01 * vy + s02 * vz;
@@ -356,7 +361,12 @@ private:
     const T h = c.h;
     // One running sum per thread across calls (bitwise the sum of a single pass).
     T kxx = k[0], kxy = k[1], kxz = k[2], kyy = k[3], kyz = k[4], kzz = k[5];
+    const bool exclusive = threads_share_lines();
     for (std::size_t i = i0; i < i1; ++i) {
+      if (exclusive && i % 8 == 0 && i + exclusive_ahead < i1)
+        for (T* a : {v, w})
+          for (std::size_t q = 0; q < 3; ++q)
+            detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q);
       const T hm = h * p_.inv_mass[i];
       T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
         vz = v[3 * i + 2] + hm * f[3 * i + 2];
@@ -624,6 +634,15 @@ private:
     }
     return lo;
   }
+
+  /// Threads read other parts' positions and velocities in the force pass, so the lines the
+  /// drift and the kick then write are often shared with another core: fetching them for
+  /// writing ahead (PREFETCHW) lets the stores proceed without waiting for each invalidation
+  /// (about 5% of a two-thread step at N = 10000, docs/performance.md).
+  [[nodiscard]] bool threads_share_lines() const noexcept {
+    return chunk_.size() > 1 && detail::has_prefetchw();
+  }
+  static constexpr std::size_t exclusive_ahead = 32; ///< particles ahead for PREFETCHW
 
   /// Number of ranges for_particles runs over (and of the per-slot reductions).
   [[nodiscard]] std::size_t particle_slots() const noexcept {

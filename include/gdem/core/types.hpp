@@ -29,6 +29,34 @@
 #define GDEM_PREFETCH(addr, rw) ((void)(addr))
 #endif
 
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#include <cpuid.h>
+#endif
+
+namespace gdem::detail {
+/// Whether this CPU has PREFETCHW (fetch a cache line for writing: exclusive, so that a later store
+/// need not wait for other cores to drop their copies); read once.
+inline bool has_prefetchw() noexcept {
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+  static const bool yes = [] {
+    unsigned a = 0, b = 0, c = 0, d = 0;
+    return __get_cpuid(0x80000001u, &a, &b, &c, &d) != 0 && (c & (1u << 8)) != 0; // PRFCHW
+  }();
+  return yes;
+#else
+  return false;
+#endif
+}
+/// PREFETCHW of the line holding *p; only call when has_prefetchw(). No effect on results.
+inline void prefetchw(const void* p) noexcept {
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+  asm volatile("prefetchw %0" ::"m"(*static_cast<const char*>(p)));
+#else
+  (void)p;
+#endif
+}
+} // namespace gdem::detail
+
 namespace gdem {
 
 template <class T = double>
