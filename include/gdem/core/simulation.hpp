@@ -224,10 +224,10 @@ public:
       T* f = p_.f.data()->data();
       T* tq = p_.torque.data()->data();
       for (std::size_t i = i0; i < i1; ++i) {
-        if (exclusive && i % 8 == 0 && i + exclusive_ahead < i1)
+        if (exclusive && i % 8 == 0 && i + exclusive_ahead + 8 <= i1)
           for (T* a : {s, v, w})
             for (std::size_t q = 0; q < 3; ++q) // 8 particles: 24 T, three lines for double
-              detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q);
+              detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q); // inside [i0, i1)
         T vx = v[3 * i], vy = v[3 * i + 1], vz = v[3 * i + 2];
         if (moving) { // the thermostat-free scaling exp(-(L + ...) dt/2), upper triangular
           vx = s00 * vx + s01 * vy + s02 * vz;
@@ -363,7 +363,7 @@ private:
     T kxx = k[0], kxy = k[1], kxz = k[2], kyy = k[3], kyz = k[4], kzz = k[5];
     const bool exclusive = threads_share_lines();
     for (std::size_t i = i0; i < i1; ++i) {
-      if (exclusive && i % 8 == 0 && i + exclusive_ahead < i1)
+      if (exclusive && i % 8 == 0 && i + exclusive_ahead + 8 <= i1)
         for (T* a : {v, w})
           for (std::size_t q = 0; q < 3; ++q)
             detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q);
