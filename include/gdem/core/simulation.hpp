@@ -136,6 +136,36 @@ inline void adapt_blocks(std::vector<std::size_t>& bounds, std::vector<double>& 
     bounds[t] = std::clamp(bounds[t], bounds[t - 1] + 1, parts - (team - t));
   }
 }
+
+/// Particles ahead of the sweep for PREFETCHW.
+inline constexpr std::size_t write_ahead = 32;
+
+/// PREFETCHW of the lines holding particles [k, k + 8) of an interleaved x, y, z array.
+template <class T>
+GDEM_ALWAYS_INLINE void prefetchw_group(const T* a, std::size_t k) noexcept {
+  for (std::size_t q = 0; q < 24; q += 64 / sizeof(T)) // 24 values; every line's start or end
+    prefetchw(a + 3 * k + q);                          // falls in this group or the next
+}
+
+/// body(i) for i in [i0, i1) in order; with `exclusive`, in groups of 8 particles, each preceded
+/// by ahead(k) for the group write_ahead particles on (only groups inside [i0, i1)). Without it,
+/// the plain loop (so that the one-thread path keeps its code).
+template <class Ahead, class Body>
+GDEM_ALWAYS_INLINE void sweep(std::size_t i0, std::size_t i1, bool exclusive, Ahead&& ahead,
+                              Body&& body) {
+  if (!exclusive) {
+    for (std::size_t i = i0; i < i1; ++i)
+      body(i);
+    return;
+  }
+  for (std::size_t g = i0; g < i1; g += 8) {
+    if (g + write_ahead + 8 <= i1)
+      ahead(g + write_ahead);
+    const std::size_t ge = std::min(g + 8, i1);
+    for (std::size_t i = g; i < ge; ++i)
+      body(i);
+  }
+}
 } // namespace detail
 
 template <contact_law Law, ensemble Ensemble, neighbour_strategy Neighbour>
@@ -223,11 +253,13 @@ public:
       T* s = p_.s.data()->data();
       T* f = p_.f.data()->data();
       T* tq = p_.torque.data()->data();
-      for (std::size_t i = i0; i < i1; ++i) {
-        if (exclusive && i % 8 == 0 && i + exclusive_ahead + 8 <= i1)
-          for (T* a : {s, v, w})
-            for (std::size_t q = 0; q < 3; ++q) // 8 particles: 24 T, three lines for double
-              detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q); // inside [i0, i1)
+      const auto written_soon = [&](std::size_t k) { // the lines this pass writes
+        detail::prefetchw_group(s, k);
+        detail::prefetchw_group(v, k);
+        if constexpr (Law::needs_spin)
+          detail::prefetchw_group(w, k);
+      };
+      detail::sweep(i0, i1, exclusive, written_soon, [&](std::size_t i) GDEM_LAMBDA_INLINE {
         T vx = v[3 * i], vy = v[3 * i + 1], vz = v[3 * i + 2];
         if (moving) { // the thermostat-free scaling exp(-(L + ...) dt/2), upper triangular
           vx = s00 * vx + s01 * vy + s02 * vz;
@@ -260,7 +292,7 @@ public:
         s[3 * i] = sn[0];
         s[3 * i + 1] = sn[1];
         s[3 * i + 2] = sn[2];
-      }
+      });
       motion_[thread] = ds2max;
     });
     motion_noted_ = true;
@@ -362,11 +394,12 @@ private:
     // One running sum per thread across calls (bitwise the sum of a single pass).
     T kxx = k[0], kxy = k[1], kxz = k[2], kyy = k[3], kyz = k[4], kzz = k[5];
     const bool exclusive = threads_share_lines();
-    for (std::size_t i = i0; i < i1; ++i) {
-      if (exclusive && i % 8 == 0 && i + exclusive_ahead + 8 <= i1)
-        for (T* a : {v, w})
-          for (std::size_t q = 0; q < 3; ++q)
-            detail::prefetchw(a + 3 * (i + exclusive_ahead) + 8 * q);
+    const auto written_soon = [&](std::size_t q) {
+      detail::prefetchw_group(v, q);
+      if constexpr (Law::needs_spin)
+        detail::prefetchw_group(w, q);
+    };
+    detail::sweep(i0, i1, exclusive, written_soon, [&](std::size_t i) GDEM_LAMBDA_INLINE {
       const T hm = h * p_.inv_mass[i];
       T vx = v[3 * i] + hm * f[3 * i], vy = v[3 * i + 1] + hm * f[3 * i + 1],
         vz = v[3 * i + 2] + hm * f[3 * i + 2];
@@ -393,7 +426,7 @@ private:
         w[3 * i + 1] += hi * tq[3 * i + 1];
         w[3 * i + 2] += hi * tq[3 * i + 2];
       }
-    }
+    });
     k[0] = kxx, k[1] = kxy, k[2] = kxz, k[3] = kyy, k[4] = kyz, k[5] = kzz;
   }
 
@@ -637,12 +670,11 @@ private:
 
   /// Threads read other parts' positions and velocities in the force pass, so the lines the
   /// drift and the kick then write are often shared with another core: fetching them for
-  /// writing ahead (PREFETCHW) lets the stores proceed without waiting for each invalidation
-  /// (about 5% of a two-thread step at N = 10000, docs/performance.md).
+  /// writing ahead (PREFETCHW, detail::sweep) lets the stores proceed without waiting for each
+  /// invalidation (two threads at N = 10000: median +2%, docs/performance.md item 16).
   [[nodiscard]] bool threads_share_lines() const noexcept {
     return chunk_.size() > 1 && detail::has_prefetchw();
   }
-  static constexpr std::size_t exclusive_ahead = 32; ///< particles ahead for PREFETCHW
 
   /// Number of ranges for_particles runs over (and of the per-slot reductions).
   [[nodiscard]] std::size_t particle_slots() const noexcept {
@@ -672,13 +704,14 @@ private:
         chunk_of_[i] = static_cast<std::uint32_t>(c);
     defer_.resize(parts * parts);
     claims_.resize(parts);
-    own_.clear(); // equal blocks until adapt_blocks has seen a pass
+    // own_ is kept across re-plans: any contiguous blocks of the same part count are valid
+    // (block_begin and adapt_blocks start from equal blocks when the count changes).
   }
 
   /// First part of thread t's block in a team of `team` (t = team: the part count).
   [[nodiscard]] std::size_t block_begin(std::size_t t, std::size_t team) const noexcept {
     const std::size_t parts = chunk_.size() - 1;
-    if (own_.size() == team + 1)
+    if (own_.size() == team + 1 && own_.back() == parts)
       return own_[t];
     return parts * t / team;
   }

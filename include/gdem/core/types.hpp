@@ -21,6 +21,12 @@
 #else
 #define GDEM_ALWAYS_INLINE inline
 #endif
+/// The same for a lambda, placed after its parameter list.
+#if defined(__GNUC__) || defined(__clang__)
+#define GDEM_LAMBDA_INLINE __attribute__((always_inline))
+#else
+#define GDEM_LAMBDA_INLINE
+#endif
 
 /// Hint that *addr will be read (rw = 0) or written (rw = 1) soon; no effect on results.
 #if defined(__GNUC__) || defined(__clang__)
@@ -29,18 +35,26 @@
 #define GDEM_PREFETCH(addr, rw) ((void)(addr))
 #endif
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
-#include <cpuid.h>
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && !defined(_MSC_VER)
+#define GDEM_X86_ASM 1
 #endif
 
 namespace gdem::detail {
 /// Whether this CPU has PREFETCHW (fetch a cache line for writing: exclusive, so that a later store
 /// need not wait for other cores to drop their copies); read once.
 inline bool has_prefetchw() noexcept {
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#if defined(GDEM_X86_ASM)
   static const bool yes = [] {
-    unsigned a = 0, b = 0, c = 0, d = 0;
-    return __get_cpuid(0x80000001u, &a, &b, &c, &d) != 0 && (c & (1u << 8)) != 0; // PRFCHW
+    const auto cpuid = [](unsigned leaf, unsigned& a, unsigned& c) {
+      unsigned b = 0, d = 0;
+      asm volatile("cpuid" : "=a"(a), "=b"(b), "=c"(c), "=d"(d) : "a"(leaf), "c"(0u));
+    };
+    unsigned a = 0, c = 0;
+    cpuid(0x80000000u, a, c); // highest extended leaf
+    if (a < 0x80000001u)
+      return false;
+    cpuid(0x80000001u, a, c);
+    return (c & (1u << 8)) != 0; // ECX bit 8: PRFCHW (AMD: 3DNowPrefetch)
   }();
   return yes;
 #else
@@ -49,7 +63,7 @@ inline bool has_prefetchw() noexcept {
 }
 /// PREFETCHW of the line holding *p; only call when has_prefetchw(). No effect on results.
 inline void prefetchw(const void* p) noexcept {
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
+#if defined(GDEM_X86_ASM)
   asm volatile("prefetchw %0" ::"m"(*static_cast<const char*>(p)));
 #else
   (void)p;
