@@ -316,6 +316,13 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
     std::printf("threads: force pass in %zu parts taken as threads come free; %.2f%% of the "
                 "loop's thread time waited for the slowest thread in the force loop\n",
                 sim.force_parts(), 100.0 * tm.force_wait / (loop * double(o.threads)));
+    const auto& blocks = sim.force_blocks();
+    if (blocks.size() > 1) {
+      std::printf("threads: parts owned per thread at the end:");
+      for (std::size_t t = 0; t + 1 < blocks.size(); ++t)
+        std::printf(" %zu", blocks[t + 1] - blocks[t]);
+      std::printf(" (they follow the shares the threads take: unequal means unequal cores)\n");
+    }
   }
   std::printf("time split (%% of loop): forces %.2f  neighbour %.2f  integration %.2f  "
               "ensemble+stress %.2f  untimed %.2f\n",

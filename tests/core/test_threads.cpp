@@ -68,6 +68,19 @@ TEST_CASE("threads: the result depends on the force parts, not on the thread cou
   CHECK(b.force_parts() == 4);
   CHECK(c.force_parts() == 4);
   CHECK(s.force_parts() == 0);
+  CHECK(s.force_blocks().empty());
+  for (const auto* x : {&a, &b, &c}) { // each thread's block: contiguous, at least one part
+    const auto& bl = x->force_blocks();
+#if defined(_OPENMP)
+    REQUIRE(bl.size() >= 2);
+#endif
+    if (bl.empty())
+      continue;
+    CHECK(bl.front() == 0);
+    CHECK(bl.back() == x->force_parts());
+    for (std::size_t t = 0; t + 1 < bl.size(); ++t)
+      CHECK(bl[t] < bl[t + 1]);
+  }
   bool same = true;
   double dmax = 0, fscale = 0;
   for (std::size_t i = 0; i < a.state().size(); ++i) {

@@ -514,6 +514,11 @@ public:
   [[nodiscard]] std::size_t force_parts() const noexcept {
     return chunk_.empty() ? 0 : chunk_.size() - 1;
   }
+  /// The threads' current blocks of force parts: thread t starts with the parts
+  /// [b[t], b[t + 1]) (empty before the first threaded pass). They follow the share of the
+  /// parts each thread has been taking (detail::adapt_blocks): unequal blocks mean unequal
+  /// cores. Diagnostics only; the result does not depend on them.
+  [[nodiscard]] const std::vector<std::size_t>& force_blocks() const noexcept { return own_; }
   [[nodiscard]] const particles<T>& state() const noexcept { return p_; }
   /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
   [[nodiscard]] particles<T>& state() noexcept {
