@@ -735,14 +735,14 @@ private:
              claims_[c].compare_exchange_strong(seen, epoch, std::memory_order_acq_rel);
     };
     std::size_t ran = 0;
-    for (std::size_t c = block_begin(t, team); c < block_begin(t + 1, team); ++c)
+    for (std::size_t c = block_begin(t, team), end = block_begin(t + 1, team); c < end; ++c)
       if (claim(c)) {
         body(c);
         ++ran;
       }
     for (std::size_t o = 1; o < team; ++o) {
-      const std::size_t u = (t + o) % team;
-      for (std::size_t c = block_begin(u + 1, team); c-- > block_begin(u, team);)
+      const std::size_t u = (t + o) % team, first = block_begin(u, team);
+      for (std::size_t c = block_begin(u + 1, team); c-- > first;)
         if (claim(c)) {
           body(c);
           ++ran;

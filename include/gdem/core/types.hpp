@@ -28,7 +28,9 @@
 #define GDEM_LAMBDA_INLINE
 #endif
 
-/// Hint that *addr will be read (rw = 0) or written (rw = 1) soon; no effect on results.
+/// Hint that *addr will be read (rw = 0) or written (rw = 1) soon; no effect on results. (On
+/// generic x86-64, GCC emits a read prefetch for rw = 1 too; detail::prefetchw below fetches
+/// the line for writing.)
 #if defined(__GNUC__) || defined(__clang__)
 #define GDEM_PREFETCH(addr, rw) __builtin_prefetch((addr), (rw), 3)
 #else
