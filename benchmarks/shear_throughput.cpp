@@ -17,6 +17,7 @@
 #include <gdem/gdem.hpp>
 #include <gdem/io/checkpoint.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -49,7 +50,7 @@ struct options {
   std::string ensemble = "constant_volume";
   std::string neighbour = "nested_verlet_list";
   T inner_skin = 0.02;
-  unsigned replicate = 1;
+  std::array<unsigned, 3> replicate{1, 1, 1}; ///< copies along the cell vectors a, b, c
   std::uint64_t segments = 1;
   std::string lammps_data;
 };
@@ -59,7 +60,8 @@ struct options {
             << "\nusage: shear_throughput [--particles N] [--steps S] [--phi F] [--erate R] "
                "[--mu M] [--skin S] [--prep-steps K] [--comp-steps K] [--relax-steps K] "
                "[--seed K] [--state FILE] [--threads T] [--sort-every K] "
-               "[--ensemble constant_volume|constant_stress|pressure_shear_rate] [--replicate K] "
+               "[--ensemble constant_volume|constant_stress|pressure_shear_rate] [--replicate K | "
+               "KA,KB,KC] "
                "[--neighbour verlet_list|nested_verlet_list] [--inner-skin S] [--segments K] "
                "[--lammps-data FILE]\n";
   std::exit(2);
@@ -111,9 +113,25 @@ options parse(int argc, char** argv) {
         o.neighbour = v;
       else if (a == "--inner-skin")
         o.inner_skin = std::stod(v);
-      else if (a == "--replicate")
-        o.replicate = static_cast<unsigned>(std::stoul(v));
-      else
+      else if (a == "--replicate") {
+        // K (K^3 copies) or KA,KB,KC (copies along each cell vector, e.g. 5,5,4: 100 x N)
+        std::array<unsigned long, 3> k{};
+        std::size_t used = 0;
+        k[0] = std::stoul(v, &used);
+        if (used == v.size())
+          k[1] = k[2] = k[0];
+        else {
+          char c1 = 0, c2 = 0;
+          std::istringstream in(v);
+          if (!(in >> k[0] >> c1 >> k[1] >> c2 >> k[2]) || c1 != ',' || c2 != ',' || !in.eof())
+            usage(("bad value '" + v + "' for --replicate (K or KA,KB,KC)").c_str());
+        }
+        for (int q = 0; q < 3; ++q) {
+          if (k[q] < 1 || k[q] > 64)
+            usage("--replicate: each factor must be in [1, 64]");
+          o.replicate[q] = static_cast<unsigned>(k[q]);
+        }
+      } else
         usage(("unknown option " + a).c_str());
     } catch (const std::logic_error&) {
       usage(("bad value '" + v + "' for " + a).c_str());
@@ -124,16 +142,19 @@ options parse(int argc, char** argv) {
   return o;
 }
 
-/// K x K x K periodic copies of a state: the same local structure at K^3 times the size (for the
-/// per-particle cost scaling). Peculiar velocities are copied, consistent with Lees–Edwards images.
-gdem::io::checkpoint<T> replicate(const gdem::io::checkpoint<T>& ck, unsigned k) {
+/// KA x KB x KC periodic copies of a state (along the cell vectors): the same local structure at
+/// KA KB KC times the size (for the per-particle cost scaling). Peculiar velocities are copied,
+/// consistent with Lees–Edwards images.
+gdem::io::checkpoint<T> replicate(const gdem::io::checkpoint<T>& ck,
+                                  const std::array<unsigned, 3>& k) {
   gdem::io::checkpoint<T> out;
-  out.cell.reset(T(k) * ck.cell.h());
-  for (unsigned a = 0; a < k; ++a)
-    for (unsigned b = 0; b < k; ++b)
-      for (unsigned c = 0; c < k; ++c)
+  const gdem::vec3<T> kk(k[0], k[1], k[2]);
+  out.cell.reset(ck.cell.h() * kk.asDiagonal());
+  for (unsigned a = 0; a < k[0]; ++a)
+    for (unsigned b = 0; b < k[1]; ++b)
+      for (unsigned c = 0; c < k[2]; ++c)
         for (std::size_t i = 0; i < ck.p.size(); ++i) {
-          const gdem::vec3<T> s = (ck.p.s[i] + gdem::vec3<T>(a, b, c)) / T(k);
+          const gdem::vec3<T> s = (ck.p.s[i] + gdem::vec3<T>(a, b, c)).cwiseQuotient(kk);
           out.p.add_with_mass(s, 2 * ck.p.radius[i], ck.p.mass[i], ck.p.v[i], ck.p.w[i]);
         }
   return out;
@@ -373,9 +394,10 @@ int main(int argc, char** argv) {
         std::cout << "# wrote state " << o.state << "\n";
       }
     }
-    if (o.replicate > 1) {
+    if (o.replicate != std::array<unsigned, 3>{1, 1, 1}) {
       ck = replicate(ck, o.replicate);
-      std::cout << "# replicated " << o.replicate << "^3 times: " << ck.p.size() << " particles\n";
+      std::cout << "# replicated " << o.replicate[0] << " x " << o.replicate[1] << " x "
+                << o.replicate[2] << " times: " << ck.p.size() << " particles\n";
     }
     if (o.ensemble == "constant_volume")
       measure(std::move(ck), o, cal, gdem::constant_volume<T>(o.erate));

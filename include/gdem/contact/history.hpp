@@ -45,7 +45,8 @@ public:
         start_[a + 1] += start_[a];
       partner_.resize(active);
       saved_.resize(active);
-      auto fill = start_;
+      fill_.assign(start_.begin(), start_.end());
+      auto& fill = fill_;
       for (std::size_t k = 0; k < pairs.size() && k < h_.size(); ++k)
         if (Law::is_active(h_[k])) {
           const particle_id idi = ids[pairs[k].i], idj = ids[pairs[k].j];
@@ -61,7 +62,7 @@ public:
 
   /// Resize to `pairs` and restore saved histories (zero for new contacts).
   void restore(const pair_vector& pairs, const std::vector<particle_id>& ids) {
-    h_.assign(pairs.size(), zero());
+    detail::assign_grow(h_, pairs.size(), zero());
     if constexpr (Law::has_history) {
       if (!have_saved_)
         return;
@@ -91,7 +92,7 @@ public:
         remapped_[k] = from[k] < old ? h_[from[k]] : zero();
       h_.swap(remapped_);
     } else {
-      h_.assign(from.size(), zero());
+      detail::assign_grow(h_, from.size(), zero());
     }
   }
 
@@ -113,7 +114,7 @@ public:
 
 private:
   std::vector<history_type> h_;
-  std::vector<std::size_t> start_;
+  std::vector<std::size_t> start_, fill_;
   std::vector<particle_id> partner_;
   std::vector<history_type> saved_, remapped_;
   bool have_saved_ = false;

@@ -62,16 +62,34 @@ struct particles {
 
   void clear() { *this = particles{}; }
 
-  /// Apply a permutation: new slot k holds old particle order[k].
+  /// Apply a permutation: new slot k holds old particle order[k] (`order` must be a permutation
+  /// of the slots).
   void permute(const std::vector<std::size_t>& order) {
-    auto apply = [&](auto& a) {
-      auto b = a;
-      for (std::size_t k = 0; k < order.size(); ++k)
-        b[k] = a[order[k]];
-      a.swap(b);
-    };
-    apply(s), apply(v), apply(w), apply(f), apply(torque);
-    apply(radius), apply(mass), apply(inv_mass), apply(inertia), apply(inv_inertia), apply(id);
+    std::vector<std::uint8_t> seen;
+    permute(order, seen);
+  }
+  /// The same in place, following the permutation's cycles; `seen` is scratch (kept by callers
+  /// that sort repeatedly, so that a sort allocates nothing once it has grown).
+  void permute(const std::vector<std::size_t>& order, std::vector<std::uint8_t>& seen) {
+    const std::size_t n = order.size();
+    seen.assign(n, 0);
+    for (std::size_t k0 = 0; k0 < n; ++k0) {
+      if (seen[k0] != 0)
+        continue;
+      // Slot k takes the particle at order[k]; along a cycle each slot is filled from the next.
+      const particle_record first = record(k0);
+      std::size_t k = k0;
+      for (;;) {
+        seen[k] = 1;
+        const std::size_t from = order[k];
+        if (from == k0) {
+          put(k, first);
+          break;
+        }
+        move_slot(from, k);
+        k = from;
+      }
+    }
   }
 
   [[nodiscard]] T max_radius() const {
@@ -88,6 +106,27 @@ struct particles {
     for (T r : radius)
       vol += T(4) / T(3) * std::numbers::pi_v<T> * r * r * r;
     return vol;
+  }
+
+private:
+  struct particle_record {
+    vec3<T> s, v, w, f, torque;
+    T radius, mass, inv_mass, inertia, inv_inertia;
+    particle_id id;
+  };
+  [[nodiscard]] particle_record record(std::size_t k) const {
+    return {s[k],    v[k],        w[k],       f[k],           torque[k], radius[k],
+            mass[k], inv_mass[k], inertia[k], inv_inertia[k], id[k]};
+  }
+  void put(std::size_t k, const particle_record& r) {
+    s[k] = r.s, v[k] = r.v, w[k] = r.w, f[k] = r.f, torque[k] = r.torque;
+    radius[k] = r.radius, mass[k] = r.mass, inv_mass[k] = r.inv_mass, inertia[k] = r.inertia;
+    inv_inertia[k] = r.inv_inertia, id[k] = r.id;
+  }
+  void move_slot(std::size_t from, std::size_t to) {
+    s[to] = s[from], v[to] = v[from], w[to] = w[from], f[to] = f[from], torque[to] = torque[from];
+    radius[to] = radius[from], mass[to] = mass[from], inv_mass[to] = inv_mass[from];
+    inertia[to] = inertia[from], inv_inertia[to] = inv_inertia[from], id[to] = id[from];
   }
 };
 

@@ -356,13 +356,14 @@ public:
   void reorder(const std::vector<std::size_t>& order) {
     const std::size_t n = p_.size();
     detail::require(order.size() == n, "reorder.order", "must be a permutation of the slots");
-    std::vector<std::uint32_t> slot(n, static_cast<std::uint32_t>(n));
+    std::vector<std::uint32_t>& slot = sort_slot_; // scratch: a sort allocates nothing
+    slot.assign(n, static_cast<std::uint32_t>(n));
     for (std::size_t k = 0; k < n; ++k) {
       detail::require(order[k] < n && slot[order[k]] == n, "reorder.order",
                       "must be a permutation of the slots");
       slot[order[k]] = static_cast<std::uint32_t>(k);
     }
-    p_.permute(order);
+    p_.permute(order, sort_seen_);
     for (auto& pr : pairs_)
       pr = {slot[pr.i], slot[pr.j]};
     list_in_strategy_order_ = false;
@@ -708,6 +709,17 @@ private:
       for (std::size_t i = chunk_[c]; i < chunk_[c + 1]; ++i)
         chunk_of_[i] = static_cast<std::uint32_t>(c);
     defer_.resize(parts * parts);
+    // Each bucket can take every listed pair from its source part to its destination (a bound on
+    // the touching ones), so the force passes never grow them: a bucket grows here, with room to
+    // spare, only when a new list has more such pairs than its capacity.
+    defer_bound_.assign(parts * parts, 0);
+    for (const index_pair& pr : pairs_) {
+      const std::size_t a = chunk_of_[pr.i], b = chunk_of_[pr.j];
+      defer_bound_[a * parts + b] += a != b ? 1 : 0;
+    }
+    for (std::size_t q = 0; q < parts * parts; ++q)
+      if (defer_[q].capacity() < defer_bound_[q])
+        defer_[q].reserve(defer_bound_[q] + defer_bound_[q] / 4);
     claims_.resize(parts);
     // own_ is kept across re-plans: any contiguous blocks of the same part count are valid
     // (block_begin and adapt_blocks start from equal blocks when the count changes).
@@ -952,8 +964,11 @@ private:
       nb[k] = std::max(1, static_cast<int>(std::floor(cell_.width(k) / rc)));
     const std::size_t nbins = static_cast<std::size_t>(nb[0]) * nb[1] * nb[2];
     if (nbins > 4 * n + 64)
-      return; // too dilute to matter
-    std::vector<std::uint32_t> key(n), start(nbins + 1, 0);
+      return;                                    // too dilute to matter
+    std::vector<std::uint32_t>& key = sort_key_; // scratch kept across sorts
+    std::vector<std::uint32_t>& start = sort_start_;
+    key.resize(n);
+    detail::assign_grow(start, nbins + 1, 0u);
     for (std::size_t i = 0; i < n; ++i) {
       int b[3];
       for (int k = 0; k < 3; ++k)
@@ -963,7 +978,8 @@ private:
     }
     for (std::size_t b = 0; b < nbins; ++b)
       start[b + 1] += start[b];
-    std::vector<std::size_t> order(n);
+    std::vector<std::size_t>& order = sort_order_;
+    order.resize(n);
     for (std::size_t i = 0; i < n; ++i)
       order[start[key[i]]++] = i;
     reorder(order);
@@ -1320,6 +1336,10 @@ private:
   std::vector<double> busy_; ///< per thread: time in the last force loop (timings only)
   std::vector<kernel_batch> contact_buffer_;
   std::vector<std::size_t> row_, fill_;
+  // Scratch of spatial_sort and reorder (kept so that a sort allocates nothing once grown).
+  std::vector<std::uint32_t> sort_key_, sort_start_, sort_slot_;
+  std::vector<std::size_t> sort_order_;
+  std::vector<std::uint8_t> sort_seen_;
   bool list_in_strategy_order_ = false; ///< pairs_ is the strategy's list, not regrouped here
   bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
   bool rows_ordered_ = false;           ///< every list pair has i < j (a particle's rows come last)
@@ -1331,6 +1351,7 @@ private:
   std::vector<std::size_t> chunk_;
   std::vector<std::uint32_t> chunk_of_;
   std::vector<std::vector<deferred_force>> defer_;
+  std::vector<std::size_t> defer_bound_; ///< per bucket: listed pairs between its two parts
   std::vector<pair_totals> chunk_tot_;
   /// Per part: the epoch it was last claimed in (share_parts). A copy starts unclaimed.
   class part_claims {

@@ -126,8 +126,25 @@ GDEM_ALWAYS_INLINE T round_small(T x) noexcept {
     return std::nearbyint(x);
 }
 
+/// v.assign(n, x), with room to spare when v must grow (std::vector::assign grows to exactly n):
+/// buffers whose sizes fluctuate with the pair list stop allocating once they have grown.
+template <class Vector, class X>
+void assign_grow(Vector& v, std::size_t n, const X& x) {
+  if (n > v.capacity()) {
+    v.clear();
+    v.reserve(n + n / 4 + 16);
+  }
+  v.assign(n, x);
+}
+
 inline void require(bool ok, const char* name, const std::string& what) {
   if (!ok)
+    throw parameter_error(name, what);
+}
+/// The same for a literal message: no string is built unless the check fails (these checks run
+/// in the step, which allocates nothing).
+inline void require(bool ok, const char* name, const char* what) {
+  if (!ok) [[unlikely]]
     throw parameter_error(name, what);
 }
 } // namespace detail

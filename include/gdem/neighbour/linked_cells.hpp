@@ -77,7 +77,7 @@ private:
       *it = std::max(1, *it / 2);
     }
     const auto nbins = static_cast<std::size_t>(nb_[0] * nb_[1] * nb_[2]);
-    start_.assign(nbins + 1, 0);
+    detail::assign_grow(start_, nbins + 1, 0u);
     bin_of_.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
       int idx[3];
