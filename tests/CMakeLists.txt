@@ -18,6 +18,7 @@ function(gdem_add_test_area area)
 endfunction()
 
 gdem_add_test_area(core)
+gdem_add_test_area(alloc)
 gdem_add_test_area(ensemble)
 gdem_add_test_area(measure)
 gdem_add_test_area(driver)

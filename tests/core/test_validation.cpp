@@ -230,4 +230,14 @@ TEST_CASE("other invalid settings name their parameter") {
   check_rejects([&] { sim.reorder({0, 2}); }, "reorder.order");
   CHECK_NOTHROW(sim.reorder({1, 0}));
   CHECK(sim.state().id[0] == 1);
+  // particles::permute checks before anything moves: a rejected order leaves the particles.
+  auto q = pair_of_spheres();
+  const auto before = q.s;
+  for (const std::vector<std::size_t>& bad :
+       {std::vector<std::size_t>{1, 1}, std::vector<std::size_t>{0, 2}, std::vector<std::size_t>{0}})
+    check_rejects([&] { q.permute(bad); }, "particles.permute.order");
+  CHECK(q.s == before);
+  q.permute({1, 0});
+  CHECK(q.s[0] == before[1]);
+  CHECK(q.id[0] == 1);
 }

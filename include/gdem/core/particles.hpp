@@ -72,6 +72,15 @@ struct particles {
   /// that sort repeatedly, so that a sort allocates nothing once it has grown).
   void permute(const std::vector<std::size_t>& order, std::vector<std::uint8_t>& seen) {
     const std::size_t n = order.size();
+    // Checked before anything moves: a bad order leaves the particles as they were.
+    bool ok = n == size();
+    seen.assign(n, 0);
+    for (std::size_t k = 0; ok && k < n; ++k) {
+      ok = order[k] < n && seen[order[k]] == 0;
+      if (ok)
+        seen[order[k]] = 1;
+    }
+    detail::require(ok, "particles.permute.order", "must be a permutation of the slots");
     seen.assign(n, 0);
     for (std::size_t k0 = 0; k0 < n; ++k0) {
       if (seen[k0] != 0)

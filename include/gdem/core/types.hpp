@@ -129,7 +129,7 @@ GDEM_ALWAYS_INLINE T round_small(T x) noexcept {
 /// v.assign(n, x), with room to spare when v must grow (std::vector::assign grows to exactly n):
 /// buffers whose sizes fluctuate with the pair list stop allocating once they have grown.
 template <class Vector, class X>
-void assign_grow(Vector& v, std::size_t n, const X& x) {
+void assign_grow(Vector& v, std::size_t n, X x) { // x by value: it may be an element of v
   if (n > v.capacity()) {
     v.clear();
     v.reserve(n + n / 4 + 16);

@@ -92,7 +92,8 @@ private:
     for (std::size_t b = 0; b < nbins; ++b)
       start_[b + 1] += start_[b];
     items_.resize(n);
-    fill_ = start_;
+    detail::assign_grow(fill_, start_.size(), 0u); // (a copy would grow to exactly the size)
+    std::copy(start_.begin(), start_.end(), fill_.begin());
     for (std::size_t i = 0; i < n; ++i)
       items_[fill_[bin_of_[i]]++] = static_cast<std::uint32_t>(i);
   }

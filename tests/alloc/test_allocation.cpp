@@ -1,8 +1,12 @@
 // No allocation in the step: once a simulation has run long enough for its buffers to reach their
 // working sizes, steps allocate nothing, including the steps that refilter or rebuild the pair
-// list and sort the particles. Counted by replacing the global operator new of this test binary
-// (counting only while a window is open; every other test allocates as usual).
-#include "support.hpp"
+// list and sort the particles. This binary (an area of its own, since it replaces the global
+// allocation functions) counts allocations only while a window is open:
+//  - with glibc and no AddressSanitizer, at the level of malloc (malloc, calloc, realloc and the
+//    aligned forms, forwarded to glibc's __libc_* entry points), which also sees what
+//    Eigen::aligned_allocator (the particle arrays) and the OpenMP runtime allocate;
+//  - otherwise (sanitizer builds, other C libraries), at the level of the global operator new.
+#include "core/support.hpp"
 
 #include <gdem/contact/hertz_mindlin.hpp>
 #include <gdem/contact/hooke.hpp>
@@ -15,27 +19,90 @@
 #include <doctest/doctest.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <new>
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GDEM_TEST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define GDEM_TEST_ASAN 1
+#endif
+#if defined(__GLIBC__) && !defined(GDEM_TEST_ASAN)
+#define GDEM_TEST_COUNT_MALLOC 1
+#endif
 
 namespace {
 
 std::atomic<bool> counting{false};
 std::atomic<long> allocations{0};
 
-void* counted_alloc(std::size_t n) {
+void note_allocation() noexcept {
   if (counting.load(std::memory_order_relaxed))
     allocations.fetch_add(1, std::memory_order_relaxed);
+}
+
+} // namespace
+
+#if defined(GDEM_TEST_COUNT_MALLOC)
+// glibc's own entry points, which its malloc family forwards to.
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+
+void* malloc(std::size_t n) noexcept {
+  note_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t k, std::size_t n) noexcept {
+  note_allocation();
+  return __libc_calloc(k, n);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  note_allocation();
+  return __libc_realloc(p, n);
+}
+void* aligned_alloc(std::size_t a, std::size_t n) noexcept {
+  note_allocation();
+  return __libc_memalign(a, n);
+}
+void* memalign(std::size_t a, std::size_t n) noexcept {
+  note_allocation();
+  return __libc_memalign(a, n);
+}
+int posix_memalign(void** out, std::size_t a, std::size_t n) noexcept {
+  note_allocation();
+  if (a < sizeof(void*) || (a & (a - 1)) != 0)
+    return EINVAL;
+  void* p = __libc_memalign(a, n);
+  if (p == nullptr)
+    return ENOMEM;
+  *out = p;
+  return 0;
+}
+}
+#else
+namespace {
+
+void* counted_alloc(std::size_t n) {
+  note_allocation();
   if (void* p = std::malloc(n == 0 ? 1 : n))
     return p;
   throw std::bad_alloc();
 }
 
 void* counted_alloc(std::size_t n, std::align_val_t al) {
-  if (counting.load(std::memory_order_relaxed))
-    allocations.fetch_add(1, std::memory_order_relaxed);
+  note_allocation();
   const auto a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a + (n == 0 ? a : 0)))
+  if (n > std::size_t(-1) - 2 * a)
+    throw std::bad_alloc();
+  // std::aligned_alloc wants a size that is a multiple of the alignment (and not zero).
+  if (void* p = std::aligned_alloc(a, n == 0 ? a : (n + a - 1) / a * a))
     return p;
   throw std::bad_alloc();
 }
@@ -79,6 +146,7 @@ void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
   std::free(p);
 }
+#endif
 
 namespace {
 
@@ -125,6 +193,14 @@ TEST_CASE("the counting allocator sees allocations (the window is open only whil
   counting = false;
   delete v;
   CHECK(allocations.load() == 2);
+#if defined(GDEM_TEST_COUNT_MALLOC)
+  // The particle arrays' allocator (Eigen::aligned_allocator) calls malloc itself.
+  allocations = 0;
+  counting = true;
+  gdem::particles<double>::vec_array a(1000);
+  counting = false;
+  CHECK(allocations.load() == 1);
+#endif
 }
 
 TEST_CASE("no allocation in the step: the paper's configuration, 1 and 2 threads") {
