@@ -280,6 +280,9 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
   const T phi = sim.solid_volume_fraction();
   const std::size_t rebuilds0 = sim.neighbour().rebuild_count();
   const std::size_t inner0 = inner_rebuilds(sim.neighbour());
+  std::size_t tests0 = 0;
+  if constexpr (requires { nb.displacement_tests(); })
+    tests0 = sim.neighbour().displacement_tests();
   const std::size_t flips0 = sim.flip_count();
   sim.enable_timings(true);
   sim.reset_timings();
@@ -333,6 +336,11 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
               2.0 * double(sim.contact_count()) / double(n), sim.pressure(),
               -sim.stress()(0, 1) / sim.pressure());
   std::printf("mean Z over the timed steps = %.3f\n", z_mean);
+  if constexpr (requires { nb.displacement_tests(); })
+    std::printf("list tests: %zu displacement passes in %llu steps (the declared motion bound "
+                "decided the other updates)\n",
+                sim.neighbour().displacement_tests() - tests0,
+                static_cast<unsigned long long>(o.steps));
   if (o.threads > 1) {
     std::printf("threads: force pass in %zu parts taken as threads come free; %.2f%% of the "
                 "loop's thread time waited for the slowest thread in the force loop\n",

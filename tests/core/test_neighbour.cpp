@@ -391,6 +391,34 @@ TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only sk
   CHECK(with.rebuild_count() == without.rebuild_count());
   CHECK(steps_with_rebuild > 3);
   CHECK(steps_with_rebuild < 150); // most steps reuse the list
+  // Without declared motion every update measures the displacements; with it, only those the
+  // bound cannot decide, and a measure that finds the list valid tightens the bound.
+  CHECK(without.displacement_tests() >= 299);
+  CHECK(with.displacement_tests() < without.displacement_tests() / 2);
+}
+
+TEST_CASE_TEMPLATE("a measured displacement replaces a declared motion it disproves", S,
+                   verlet_list<double>, nested_verlet_list<double>) {
+  // Declared motion too large for the bound to decide: the update measures, finds nothing moved
+  // and keeps the list; from then on the measured maximum (zero) is the bound, so a further
+  // update with no motion declared decides without measuring again.
+  std::mt19937_64 g(8);
+  const double cutoff = 1.1;
+  const gdem::triclinic_cell<double> cell(7.0, 6.5, 6.8);
+  const auto p = points_with_reach(g, 200, cutoff);
+  S nb = make_strategy<S>();
+  gdem::pair_vector list;
+  REQUIRE(nb.update(p, cell, cutoff, true, list));
+  const std::size_t tests0 = nb.displacement_tests();
+  nb.note_motion(0.03); // 2 ||H|| 0.03 > 0.4: more than any skin here
+  CHECK_FALSE(nb.update(p, cell, cutoff, false, list));
+  CHECK(nb.displacement_tests() == tests0 + 1);
+  nb.note_motion(0.0);
+  CHECK_FALSE(nb.update(p, cell, cutoff, false, list));
+  CHECK(nb.displacement_tests() == tests0 + 1);
+  // Motion not declared (positions set directly) is measured every time.
+  CHECK_FALSE(nb.update(p, cell, cutoff, false, list));
+  CHECK(nb.displacement_tests() == tests0 + 2);
 }
 
 TEST_CASE("nested Verlet list: refiltered pairs keep their slots; threads give the same lists") {

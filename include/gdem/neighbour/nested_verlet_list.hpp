@@ -110,6 +110,10 @@ public:
   [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }
   /// Inner refilterings (each outer build is followed by one).
   [[nodiscard]] std::size_t inner_rebuild_count() const noexcept { return inner_rebuilds_; }
+  /// O(N) displacement passes of the two rebuild tests (the declared motion spared the others).
+  [[nodiscard]] std::size_t displacement_tests() const noexcept {
+    return inner_ref_.measured_count() + outer_ref_.measured_count();
+  }
   /// The outer skin (what bounds the cell width: binning uses r_c + skin).
   [[nodiscard]] T skin() const noexcept { return skin_; }
   [[nodiscard]] T inner_skin() const noexcept { return inner_skin_; }

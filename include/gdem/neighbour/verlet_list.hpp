@@ -40,7 +40,10 @@ public:
   /// Motion not declared by add_motion (positions set directly): no bound until the next record.
   void forget_motion() noexcept { drift_ = std::numeric_limits<T>::infinity(); }
 
-  /// True when the list may miss a pair (the inequality above fails).
+  /// True when the list may miss a pair (the inequality above fails). When the declared motion
+  /// cannot decide, the displacements are measured; if they show the list still valid, their
+  /// maximum replaces the declared sum (a tighter bound, to which later motion is added), so
+  /// the next steps can again skip the pass. The answer is the exact test's either way.
   [[nodiscard]] bool exceeded(const particles<T>& p, const triclinic_cell<T>& c, T r_list,
                               T margin) const {
     const T strain = spectral_norm<T>(c.h() * h_inv_ - mat3<T>::Identity());
@@ -50,12 +53,12 @@ public:
     if (T(2) * drift_ <= budget)
       return false;                             // the declared motion alone proves the list valid
     const T limit2 = T(0.25) * budget * budget; // 2 max|d| > budget  <=>  max|d|^2 > budget^2/4
-    // Branch-free test over all particles (an integer OR reduction vectorises; a floating-point
-    // maximum would not without -ffinite-math-only), compared once.
+    ++measured_;
     const T b00 = h_(0, 0), b01 = h_(0, 1), b02 = h_(0, 2), b11 = h_(1, 1), b12 = h_(1, 2),
             b22 = h_(2, 2);
     const T* s = p.s.data()->data();
     const T* s0 = s_.data()->data();
+    T max2 = 0;
     unsigned any = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       T x = s[3 * i] - s0[3 * i], y = s[3 * i + 1] - s0[3 * i + 1],
@@ -64,16 +67,25 @@ public:
       y -= detail::round_small(y);
       z -= detail::round_small(z);
       const T dx = b00 * x + b01 * y + b02 * z, dy = b11 * y + b12 * z, dz = b22 * z;
-      any |= static_cast<unsigned>(dx * dx + dy * dy + dz * dz > limit2);
+      const T d2 = dx * dx + dy * dy + dz * dz;
+      any |= static_cast<unsigned>(d2 > limit2);
+      max2 = d2 > max2 ? d2 : max2;
     }
-    return any != 0;
+    if (any != 0)
+      return true;
+    drift_ = std::sqrt(max2); // measured: max_i |H_b ds_i| now (<= budget / 2)
+    return false;
   }
+  /// Displacement passes run by exceeded() (the declared motion spared the other calls).
+  [[nodiscard]] std::size_t measured_count() const noexcept { return measured_; }
 
 private:
   typename particles<T>::vec_array s_;
   mat3<T> h_ = mat3<T>::Identity(), h_inv_ = mat3<T>::Identity();
   T h_norm_ = 1;
-  T drift_ = std::numeric_limits<T>::infinity(); ///< sum of declared motion, build frame [a]
+  /// Bound on max_i |H_b ds_i| since the record [a]: declared motion added to the last measure.
+  mutable T drift_ = std::numeric_limits<T>::infinity();
+  mutable std::size_t measured_ = 0;
 };
 
 } // namespace detail
@@ -115,6 +127,10 @@ public:
   }
 
   [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }
+  /// O(N) displacement passes of the rebuild test (the declared motion spared the other updates).
+  [[nodiscard]] std::size_t displacement_tests() const noexcept {
+    return reference_.measured_count();
+  }
   [[nodiscard]] T skin() const noexcept { return skin_; }
 
 private:
