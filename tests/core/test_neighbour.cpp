@@ -421,6 +421,43 @@ TEST_CASE_TEMPLATE("a measured displacement replaces a declared motion it dispro
   CHECK(nb.displacement_tests() == tests0 + 2);
 }
 
+TEST_CASE_TEMPLATE("threads build the same lists", S, verlet_list<double>,
+                   nested_verlet_list<double>) {
+  // The build splits the bins over the threads and joins their pairs in bin order: the lists
+  // (and for the nested list its outer list) are identical, in order, for 1, 2 and 3 threads.
+  std::mt19937_64 g(17);
+  const double cutoff = 1.0, dt = 0.05;
+  gdem::triclinic_cell<double> cell(14.5, 14.0, 14.8);
+  auto p = points_with_reach(g, 4200, cutoff);
+  const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.1);
+  S one = make_strategy<S>(), two = make_strategy<S>(), three = make_strategy<S>();
+  two.set_threads(2);
+  three.set_threads(3);
+  gdem::pair_vector l1, l2, l3;
+  std::size_t builds = 0;
+  for (int k = 0; k < 40; ++k) {
+    const bool r1 = one.update(p, cell, cutoff, k == 0, l1);
+    REQUIRE(r1 == two.update(p, cell, cutoff, k == 0, l2));
+    REQUIRE(r1 == three.update(p, cell, cutoff, k == 0, l3));
+    if (r1) {
+      CHECK(l1 == l2);
+      CHECK(l1 == l3);
+      if constexpr (requires { one.outer_pairs(); }) {
+        CHECK(one.outer_pairs() == two.outer_pairs());
+        CHECK(one.outer_pairs() == three.outer_pairs());
+      }
+    }
+    builds = one.rebuild_count();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
+    mat3 h = cell.h();
+    h(0, 1) += 0.01 * h(1, 1);
+    cell.set_h(h);
+  }
+  CHECK(builds >= 3); // several builds, not only the first
+  CHECK(one.rebuild_count() == two.rebuild_count());
+}
+
 TEST_CASE("nested Verlet list: refiltered pairs keep their slots; threads give the same lists") {
   // previous_slots() after a refiltering names, for each new pair, the slot it had in the
   // previous inner list (the simulation moves histories by it); after an outer build it is null.

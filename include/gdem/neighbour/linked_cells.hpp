@@ -13,6 +13,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <vector>
+
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace gdem {
 namespace detail {
@@ -20,13 +25,48 @@ namespace detail {
 template <scalar T>
 class cell_binning {
 public:
-  /// Bin the particles and append every pair with minimum-image distance < rc to `out`.
-  void build_pairs(const particles<T>& p, const triclinic_cell<T>& c, T rc, pair_vector& out) {
+  /// Bin the particles and append every pair with minimum-image distance < rc to `out`. With
+  /// `threads` > 1 (OpenMP), each thread collects the pairs of a contiguous range of bins and the
+  /// ranges are joined in bin order: the same list, in the same order, for any thread count.
+  void build_pairs(const particles<T>& p, const triclinic_cell<T>& c, T rc, pair_vector& out,
+                   unsigned threads = 1) {
     out.clear();
     bin(p, c, rc);
-    const T rc2 = rc * rc;
     const int nbins = nb_[0] * nb_[1] * nb_[2];
-    for (int a = 0; a < nbins; ++a) {
+#if defined(_OPENMP)
+    if (threads > 1 && p.size() >= 4096 && nbins >= 4 * static_cast<int>(threads)) {
+      parts_.resize(threads);
+      const auto nt = static_cast<int>(threads);
+#pragma omp parallel num_threads(nt)
+      {
+        const int t = omp_get_thread_num(), w = omp_get_num_threads();
+        parts_[static_cast<std::size_t>(t)].clear();
+        pairs_of_bins(p, c, rc, nbins * t / w, nbins * (t + 1) / w,
+                      parts_[static_cast<std::size_t>(t)]);
+        if (t == 0)
+          for (std::size_t q = static_cast<std::size_t>(w); q < parts_.size(); ++q)
+            parts_[q].clear();
+      }
+      for (const auto& part : parts_)
+        out.insert(out.end(), part.begin(), part.end());
+      return;
+    }
+#else
+    (void)threads;
+#endif
+    pairs_of_bins(p, c, rc, 0, nbins, out);
+  }
+
+  [[nodiscard]] std::array<int, 3> bins() const noexcept {
+    return nb_;
+  }
+
+private:
+  /// The pairs whose first bin (in the order of the bins) is in [a_begin, a_end), appended.
+  void pairs_of_bins(const particles<T>& p, const triclinic_cell<T>& c, T rc, int a_begin,
+                     int a_end, pair_vector& out) const {
+    const T rc2 = rc * rc;
+    for (int a = a_begin; a < a_end; ++a) {
       const int ax = a % nb_[0], ay = (a / nb_[0]) % nb_[1], az = a / (nb_[0] * nb_[1]);
       // Unique neighbour bins of a (including a itself).
       std::array<int, 27> nbrs{};
@@ -62,9 +102,6 @@ public:
     }
   }
 
-  [[nodiscard]] std::array<int, 3> bins() const noexcept { return nb_; }
-
-private:
   void bin(const particles<T>& p, const triclinic_cell<T>& c, T rc) {
     const std::size_t n = p.size();
     // Cap the bin count at ~ N so very dilute cells do not allocate huge empty grids.
@@ -100,6 +137,7 @@ private:
 
   std::array<int, 3> nb_{1, 1, 1};
   std::vector<std::uint32_t> start_, fill_, items_, bin_of_;
+  std::vector<pair_vector> parts_; ///< per thread: the pairs of its bins
 };
 
 } // namespace detail

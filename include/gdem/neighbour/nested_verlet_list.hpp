@@ -67,7 +67,7 @@ public:
       return false;
     const bool outer = fresh || outer_ref_.exceeded(p, c, cutoff + skin_, skin_ - inner_skin_);
     if (outer) {
-      binning_.build_pairs(p, c, cutoff + skin_, outer_);
+      binning_.build_pairs(p, c, cutoff + skin_, outer_, threads_);
       // Grouped by first index, so that every filtered inner list is too (the simulation then
       // needs no sort at each refiltering).
       detail::group_by_first(outer_, p.size(), scratch_, start_, fill_);
@@ -102,8 +102,8 @@ public:
     return slots_valid_ ? &slots_ : nullptr;
   }
 
-  /// Optional (see neighbour/concepts.hpp): threads for the refiltering (OpenMP; the inner list
-  /// is the same for every count).
+  /// Optional (see neighbour/concepts.hpp): threads for the outer build and the refiltering
+  /// (OpenMP; both lists are the same for every count).
   void set_threads(unsigned threads) noexcept { threads_ = std::max(1u, threads); }
 
   /// Outer builds (binning), forced ones included.

@@ -114,12 +114,16 @@ public:
     noted_ = false;
     if (!force && built_ && p.size() == reference_.size() && !exceeded(p, c, cutoff))
       return false;
-    binning_.build_pairs(p, c, cutoff + skin_, out);
+    binning_.build_pairs(p, c, cutoff + skin_, out, threads_);
     reference_.record(p, c);
     built_ = true;
     ++rebuilds_;
     return true;
   }
+
+  /// Optional (see neighbour/concepts.hpp): threads for the build (OpenMP; the list is the same
+  /// for every count).
+  void set_threads(unsigned threads) noexcept { threads_ = std::max(1u, threads); }
 
   /// The rebuild criterion (see the header comment).
   [[nodiscard]] bool exceeded(const particles<T>& p, const triclinic_cell<T>& c, T cutoff) const {
@@ -136,6 +140,7 @@ public:
 private:
   T skin_;
   bool built_ = false, noted_ = false;
+  unsigned threads_ = 1;
   detail::cell_binning<T> binning_;
   detail::displacement_reference<T> reference_;
   std::size_t rebuilds_ = 0;
