@@ -421,8 +421,8 @@ TEST_CASE_TEMPLATE("a measured displacement replaces a declared motion it dispro
   CHECK(nb.displacement_tests() == tests0 + 2);
 }
 
-TEST_CASE_TEMPLATE("threads build the same lists", S, verlet_list<double>,
-                   nested_verlet_list<double>) {
+TEST_CASE_TEMPLATE("threads build the same lists", S, gdem::linked_cells<double>,
+                   verlet_list<double>, nested_verlet_list<double>) {
   // The build splits the bins over the threads and joins their pairs in bin order: the lists
   // (and for the nested list its outer list) are identical, in order, for 1, 2 and 3 threads.
   std::mt19937_64 g(17);
@@ -454,7 +454,7 @@ TEST_CASE_TEMPLATE("threads build the same lists", S, verlet_list<double>,
     h(0, 1) += 0.01 * h(1, 1);
     cell.set_h(h);
   }
-  CHECK(builds >= 3); // several builds, not only the first
+  CHECK(builds >= 3); // several builds, not only the first (linked_cells: every update)
   CHECK(one.rebuild_count() == two.rebuild_count());
 }
 

@@ -148,9 +148,13 @@ public:
   using scalar_type = T;
   static constexpr const char* name = "linked_cells";
 
+  /// Optional (see neighbour/concepts.hpp): threads for the build (OpenMP; the list is the same
+  /// for every count).
+  void set_threads(unsigned threads) noexcept { threads_ = std::max(1u, threads); }
+
   bool update(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, bool /*force*/,
               pair_vector& out) {
-    binning_.build_pairs(p, c, cutoff, out);
+    binning_.build_pairs(p, c, cutoff, out, threads_);
     ++rebuilds_;
     return true;
   }
@@ -160,6 +164,7 @@ public:
 private:
   detail::cell_binning<T> binning_;
   std::size_t rebuilds_ = 0;
+  unsigned threads_ = 1;
 };
 
 } // namespace gdem
