@@ -234,7 +234,8 @@ TEST_CASE("other invalid settings name their parameter") {
   auto q = pair_of_spheres();
   const auto before = q.s;
   for (const std::vector<std::size_t>& bad :
-       {std::vector<std::size_t>{1, 1}, std::vector<std::size_t>{0, 2}, std::vector<std::size_t>{0}})
+       {std::vector<std::size_t>{1, 1}, std::vector<std::size_t>{0, 2},
+        std::vector<std::size_t>{0}})
     check_rejects([&] { q.permute(bad); }, "particles.permute.order");
   CHECK(q.s == before);
   q.permute({1, 0});
