@@ -81,15 +81,15 @@ struct particles {
         seen[order[k]] = 1;
     }
     detail::require(ok, "particles.permute.order", "must be a permutation of the slots");
-    seen.assign(n, 0);
+    // Now every slot is marked 1; a slot is set back to 0 once it has been filled.
     for (std::size_t k0 = 0; k0 < n; ++k0) {
-      if (seen[k0] != 0)
+      if (seen[k0] == 0)
         continue;
       // Slot k takes the particle at order[k]; along a cycle each slot is filled from the next.
       const particle_record first = record(k0);
       std::size_t k = k0;
       for (;;) {
-        seen[k] = 1;
+        seen[k] = 0;
         const std::size_t from = order[k];
         if (from == k0) {
           put(k, first);

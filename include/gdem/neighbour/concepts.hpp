@@ -22,6 +22,10 @@
 #include <cstdint>
 #include <vector>
 
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
+
 namespace gdem {
 
 struct index_pair {
@@ -58,6 +62,36 @@ inline bool group_by_first(pair_vector& pairs, std::size_t n, pair_vector& scrat
     scratch[fill[pr.i]++] = pr;
   pairs.swap(scratch);
   return false;
+}
+
+/// out = the items body(k0, k1, o) appends for [k0, k1), over [0, m) in order. With `threads` > 1
+/// (OpenMP) each thread appends for a contiguous part of [0, m) into its own vector of `parts`,
+/// and the parts are joined in order: the same out for every thread count (and for a team
+/// smaller than asked). `parts` is kept by the caller, so that nothing is allocated once grown.
+template <class Item, class Body>
+void collect_in_order(unsigned threads, std::size_t m, std::vector<std::vector<Item>>& parts,
+                      std::vector<Item>& out, Body&& body) {
+  out.clear();
+#if defined(_OPENMP)
+  if (threads > 1) {
+    parts.resize(threads);
+    for (auto& part : parts)
+      part.clear();
+    const auto nt = static_cast<int>(threads);
+#pragma omp parallel num_threads(nt)
+    {
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      const auto w = static_cast<std::size_t>(omp_get_num_threads());
+      body(m * t / w, m * (t + 1) / w, parts[t]);
+    }
+    for (const auto& part : parts)
+      out.insert(out.end(), part.begin(), part.end());
+    return;
+  }
+#else
+  (void)threads, (void)parts;
+#endif
+  body(std::size_t(0), m, out);
 }
 } // namespace detail
 

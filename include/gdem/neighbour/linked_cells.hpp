@@ -15,10 +15,6 @@
 #include <cmath>
 #include <vector>
 
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
-
 namespace gdem {
 namespace detail {
 
@@ -32,34 +28,15 @@ public:
                    unsigned threads = 1) {
     out.clear();
     bin(p, c, rc);
-    const int nbins = nb_[0] * nb_[1] * nb_[2];
-#if defined(_OPENMP)
-    if (threads > 1 && p.size() >= 4096 && nbins >= 4 * static_cast<int>(threads)) {
-      parts_.resize(threads);
-      const auto nt = static_cast<int>(threads);
-#pragma omp parallel num_threads(nt)
-      {
-        const int t = omp_get_thread_num(), w = omp_get_num_threads();
-        parts_[static_cast<std::size_t>(t)].clear();
-        pairs_of_bins(p, c, rc, nbins * t / w, nbins * (t + 1) / w,
-                      parts_[static_cast<std::size_t>(t)]);
-        if (t == 0)
-          for (std::size_t q = static_cast<std::size_t>(w); q < parts_.size(); ++q)
-            parts_[q].clear();
-      }
-      for (const auto& part : parts_)
-        out.insert(out.end(), part.begin(), part.end());
-      return;
-    }
-#else
-    (void)threads;
-#endif
-    pairs_of_bins(p, c, rc, 0, nbins, out);
+    const auto nbins = static_cast<std::size_t>(nb_[0] * nb_[1] * nb_[2]);
+    const bool split = threads > 1 && p.size() >= 4096 && nbins >= 4 * std::size_t(threads);
+    collect_in_order(split ? threads : 1u, nbins, parts_, out,
+                     [&](std::size_t a0, std::size_t a1, pair_vector& o) {
+                       pairs_of_bins(p, c, rc, static_cast<int>(a0), static_cast<int>(a1), o);
+                     });
   }
 
-  [[nodiscard]] std::array<int, 3> bins() const noexcept {
-    return nb_;
-  }
+  [[nodiscard]] std::array<int, 3> bins() const noexcept { return nb_; }
 
 private:
   /// The pairs whose first bin (in the order of the bins) is in [a_begin, a_end), appended.

@@ -27,10 +27,6 @@
 #include <limits>
 #include <vector>
 
-#if defined(_OPENMP)
-#include <omp.h>
-#endif
-
 namespace gdem {
 
 template <scalar T = double>
@@ -125,8 +121,8 @@ private:
   /// inner_idx_). With threads, each filters a contiguous part of the outer list and the parts are
   /// joined in order (the same list).
   void filter(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, pair_vector& out) {
+    // Appends the outer indices in [k0, k1) of the pairs within reach.
     auto keep = [&](std::size_t k0, std::size_t k1, std::vector<std::uint32_t>& o) {
-      o.clear();
       for (std::size_t k = k0; k < k1; ++k) {
         const index_pair pr = outer_[k];
         const T reach = std::min(cutoff, p.radius[pr.i] + p.radius[pr.j]) + inner_skin_;
@@ -136,28 +132,7 @@ private:
       }
     };
     const std::size_t m = outer_.size();
-    bool done = false;
-#if defined(_OPENMP)
-    if (threads_ > 1 && m >= 16384) {
-      parts_.resize(threads_);
-      const auto nt = static_cast<int>(threads_);
-#pragma omp parallel num_threads(nt)
-      {
-        const auto t = static_cast<std::size_t>(omp_get_thread_num());
-        const auto w = static_cast<std::size_t>(omp_get_num_threads());
-        keep(m * t / w, m * (t + 1) / w, parts_[t]);
-        if (t == 0)
-          for (std::size_t q = w; q < parts_.size(); ++q)
-            parts_[q].clear();
-      }
-      inner_idx_.clear();
-      for (const auto& part : parts_)
-        inner_idx_.insert(inner_idx_.end(), part.begin(), part.end());
-      done = true;
-    }
-#endif
-    if (!done)
-      keep(0, m, inner_idx_);
+    detail::collect_in_order(m >= 16384 ? threads_ : 1u, m, parts_, inner_idx_, keep);
     out.resize(inner_idx_.size());
     for (std::size_t k = 0; k < inner_idx_.size(); ++k)
       out[k] = outer_[inner_idx_[k]];
