@@ -12,10 +12,20 @@
 #include "gdem/contact/concepts.hpp"
 #include "gdem/neighbour/concepts.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
 namespace gdem {
+
+/// The history of one contact by particle ids, in the canonical orientation: a < b, and h as
+/// the pair (a, b) sees it (Law::reversed gives the (b, a) view). The exchange format of
+/// checkpoints (io/checkpoint.hpp) and of simulation::contact_histories().
+template <class H>
+struct id_history {
+  particle_id a = 0, b = 0;
+  H h{};
+};
 
 template <class Law>
 class contact_history {
@@ -57,6 +67,60 @@ public:
           saved_[slot] = canonical ? h_[k] : Law::reversed(h_[k]);
         }
       have_saved_ = true;
+    }
+  }
+
+  /// The active histories of `pairs` (indices into `ids`) by particle id, canonical orientation,
+  /// sorted by (a, b). Appends to `out` after clearing it.
+  void active(const pair_vector& pairs, const std::vector<particle_id>& ids,
+              std::vector<id_history<history_type>>& out) const {
+    out.clear();
+    if constexpr (Law::has_history) {
+      for (std::size_t k = 0; k < pairs.size() && k < h_.size(); ++k)
+        if (Law::is_active(h_[k])) {
+          const particle_id idi = ids[pairs[k].i], idj = ids[pairs[k].j];
+          const bool canonical = idi < idj;
+          out.push_back({canonical ? idi : idj, canonical ? idj : idi,
+                         canonical ? h_[k] : Law::reversed(h_[k])});
+        }
+      std::sort(out.begin(), out.end(),
+                [](const auto& x, const auto& y) { return x.a != y.a ? x.a < y.a : x.b < y.b; });
+    } else {
+      (void)pairs, (void)ids;
+    }
+  }
+
+  /// Replace the saved table by `given` (canonical orientation, a < b; any order), as if it had
+  /// been saved from a list: the next restore() gives these histories to the listed pairs.
+  /// Ids above `max_id`, a >= b and a pair given twice are errors (parameter_error
+  /// "contact_histories"), after which no table is kept (the next rebuild saves its own).
+  void load(const std::vector<id_history<history_type>>& given, particle_id max_id) {
+    if constexpr (Law::has_history) {
+      have_saved_ = false; // until the table is complete
+      start_.assign(static_cast<std::size_t>(max_id) + 2, 0);
+      for (const auto& c : given) {
+        detail::require(c.a < c.b && c.b <= max_id, "contact_histories",
+                        "each contact needs particle ids a < b, both of particles present");
+        ++start_[static_cast<std::size_t>(c.a) + 1];
+      }
+      for (std::size_t a = 0; a + 1 < start_.size(); ++a)
+        start_[a + 1] += start_[a];
+      partner_.resize(given.size());
+      saved_.resize(given.size());
+      fill_.assign(start_.begin(), start_.end());
+      for (const auto& c : given) {
+        const std::size_t slot = fill_[c.a]++;
+        partner_[slot] = c.b;
+        saved_[slot] = c.h;
+      }
+      for (std::size_t a = 0; a + 1 < start_.size(); ++a)
+        for (std::size_t q = start_[a]; q < start_[a + 1]; ++q)
+          for (std::size_t r = start_[a]; r < q; ++r)
+            detail::require(partner_[q] != partner_[r], "contact_histories",
+                            "each pair of particle ids may appear once");
+      have_saved_ = true;
+    } else {
+      (void)given, (void)max_id;
     }
   }
 

@@ -370,6 +370,38 @@ public:
     force_rebuild_ = true;
   }
 
+  /// The active contact histories (tangential springs) by particle id, canonical orientation
+  /// (a < b), sorted by (a, b): with state(), cell() and an ensemble's cell momentum, the state a
+  /// checkpoint keeps (io/checkpoint.hpp). Empty for a law without history.
+  [[nodiscard]] std::vector<id_history<typename Law::history_type>> contact_histories() const {
+    std::vector<id_history<typename Law::history_type>> out;
+    history_.active(pairs_, p_.id, out);
+    return out;
+  }
+
+  /// Give the pairs these histories (every other pair: none), as on a restart: the pair list is
+  /// rebuilt, the histories are matched by particle id, and the forces and stress are
+  /// recomputed without advancing the springs (history_dt = 0, as LAMMPS's setup does on a
+  /// restart). The damping terms then see the stored velocities v(t) where the uninterrupted
+  /// run used the half-step ones, so a restarted run agrees with it to O(gamma dt) in the first
+  /// step's forces, not bitwise; two restarts from the same state agree bitwise. A contact
+  /// whose pair is not in the rebuilt list (farther apart than the cutoff and skin) is dropped.
+  /// Returns the number of pairs that hold an active history afterwards. Throws
+  /// parameter_error("contact_histories") for ids a >= b or of no particle.
+  std::size_t set_contact_histories(const std::vector<id_history<typename Law::history_type>>& h) {
+    particle_id max_id = 0;
+    for (const auto id : p_.id)
+      max_id = std::max(max_id, id);
+    history_.load(h, max_id);
+    histories_given_ = Law::has_history;
+    force_rebuild_ = true;
+    forces_zeroed_ = false;
+    motion_noted_ = false;
+    compute_forces(T(0));
+    compute_stress();
+    return history_.active_count();
+  }
+
   /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
   /// `history_dt` is the time over which tangential springs advance (the step; 0 freezes them,
   /// as the Boost.odeint adaptor needs).
@@ -939,11 +971,12 @@ private:
       if constexpr (requires(const Neighbour& nb) {
                       { nb.previous_slots() } -> std::same_as<const std::vector<std::uint32_t>*>;
                     })
-        from = list_in_strategy_order_ ? nb_.previous_slots() : nullptr;
+        from = list_in_strategy_order_ && !histories_given_ ? nb_.previous_slots() : nullptr;
       const bool by_slot = from != nullptr && from->size() == scratch_pairs_.size() &&
                            detail::grouped_by_first(scratch_pairs_);
-      if (!by_slot)
+      if (!by_slot && !histories_given_) // given histories (a restart) replace the current ones
         history_.save(pairs_, p_.id);
+      histories_given_ = false;
       pairs_.swap(scratch_pairs_);
       list_in_strategy_order_ = group_pairs();
       if (by_slot)
@@ -1329,6 +1362,7 @@ private:
   pair_vector pairs_, scratch_pairs_;
   contact_history<Law> history_;
   bool force_rebuild_ = true;
+  bool histories_given_ = false; ///< set_contact_histories loaded the table restore() reads
   bool rebuilt_ = false;
   std::size_t builds_since_sort_ = 0;
   std::size_t builds_seen_ = std::size_t(-1); ///< nb_.rebuild_count() at the last update

@@ -1,24 +1,40 @@
-// gdem/io/checkpoint.hpp — plain-text snapshot of particles and cell (write and validated read).
+// gdem/io/checkpoint.hpp — plain-text snapshot of a simulation (write and validated read).
 //
-// Format (version 1), whitespace separated, '#' starts a comment line:
-//   gdem_checkpoint 1
+// Format (version 2), whitespace separated, '#' starts a comment line:
+//   gdem_checkpoint 2
 //   time <t> step <n>
 //   cell <Lx> <xy> <xz> <Ly> <yz> <Lz>
+//   cell_momentum <P00> <P01> <P02> <P11> <P12> <P22>                      (optional)
 //   particles <N>
 //   <id> <diameter> <mass> <sx> <sy> <sz> <vx> <vy> <vz> <wx> <wy> <wz>     (N lines)
-// s are reduced coordinates, v peculiar velocities, w angular velocities. Contact histories and
-// the cell momentum are not stored (a restart starts them from zero). Reading checks every field
-// and throws parameter_error("checkpoint", ...) naming the line.
+//   contacts <K>                                                             (optional)
+//   <id_a> <id_b> <ux> <uy> <uz>                                             (K lines)
+// s are reduced coordinates, v peculiar velocities, w angular velocities; the cell momentum is
+// the upper-triangular P_g of the stress-controlled ensembles (THEORY.md section 4); a contact
+// line is the tangential spring u of the pair (id_a < id_b) as id_a sees it (THEORY.md section
+// 2). Numbers are written with 17 significant digits, so a double survives the round trip
+// exactly. Version 1 (no cell momentum, no contacts) is still read; a restart from it starts
+// the springs and the cell momentum from zero. Reading checks every field and throws
+// parameter_error("checkpoint", ...) naming the file and line. Files are written to
+// <path>.tmp and renamed, so an interrupted write never replaces a good checkpoint.
+//
+// make_checkpoint(sim, time, step) captures a simulation; resume(sim, ck) gives a simulation
+// built from ck.p and ck.cell the cell momentum and springs (simulation::set_contact_histories
+// says what a restart reproduces).
 #pragma once
 
+#include "gdem/contact/history.hpp"
 #include "gdem/core/cell.hpp"
 #include "gdem/core/particles.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace gdem::io {
 
@@ -28,22 +44,29 @@ struct checkpoint {
   triclinic_cell<T> cell;
   T time = 0;
   std::uint64_t step = 0;
+  std::optional<mat3<T>> cell_momentum;      ///< P_g (upper triangle), stress-controlled ensembles
+  std::vector<id_history<vec3<T>>> contacts; ///< tangential springs by particle id (a < b)
 };
 
 template <scalar T>
-void write_checkpoint(const std::string& path, const particles<T>& p, const triclinic_cell<T>& c,
-                      T time, std::uint64_t step) {
+void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
   const std::string tmp = path + ".tmp";
+  const particles<T>& p = ck.p;
   {
     std::ofstream os(tmp);
     if (!os)
       throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
     os << std::setprecision(17);
-    os << "gdem_checkpoint 1\n";
-    os << "time " << time << " step " << step << "\n";
-    const mat3<T>& h = c.h();
+    os << "gdem_checkpoint 2\n";
+    os << "time " << ck.time << " step " << ck.step << "\n";
+    const mat3<T>& h = ck.cell.h();
     os << "cell " << h(0, 0) << ' ' << h(0, 1) << ' ' << h(0, 2) << ' ' << h(1, 1) << ' ' << h(1, 2)
        << ' ' << h(2, 2) << "\n";
+    if (ck.cell_momentum) {
+      const mat3<T>& g = *ck.cell_momentum;
+      os << "cell_momentum " << g(0, 0) << ' ' << g(0, 1) << ' ' << g(0, 2) << ' ' << g(1, 1) << ' '
+         << g(1, 2) << ' ' << g(2, 2) << "\n";
+    }
     os << "particles " << p.size() << "\n";
     for (std::size_t i = 0; i < p.size(); ++i) {
       os << p.id[i] << ' ' << 2 * p.radius[i] << ' ' << p.mass[i];
@@ -55,11 +78,23 @@ void write_checkpoint(const std::string& path, const particles<T>& p, const tric
         os << ' ' << p.w[i][k];
       os << '\n';
     }
+    if (!ck.contacts.empty()) {
+      os << "contacts " << ck.contacts.size() << "\n";
+      for (const auto& c : ck.contacts)
+        os << c.a << ' ' << c.b << ' ' << c.h[0] << ' ' << c.h[1] << ' ' << c.h[2] << '\n';
+    }
     if (!os)
       throw std::runtime_error("error writing checkpoint '" + tmp + "'");
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error("cannot move checkpoint into place: '" + path + "'");
+}
+
+/// Particles and cell only (no cell momentum, no springs).
+template <scalar T>
+void write_checkpoint(const std::string& path, const particles<T>& p, const triclinic_cell<T>& c,
+                      T time, std::uint64_t step) {
+  write_checkpoint(path, checkpoint<T>{p, c, time, step, std::nullopt, {}});
 }
 
 template <scalar T>
@@ -81,13 +116,15 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) + ": " + what);
   };
   checkpoint<T> ck;
+  int ck_version = 0;
   next("header");
   {
     std::istringstream ss(line);
     std::string magic;
     int version = 0;
-    if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version != 1)
-      fail("not a gdem checkpoint version 1");
+    if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version < 1 || version > 2)
+      fail("not a gdem checkpoint of version 1 or 2");
+    ck_version = version;
   }
   next("time line");
   {
@@ -109,6 +146,18 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     ck.cell.reset(h);
   }
   next("particles line");
+  if (ck_version >= 2 && line.rfind("cell_momentum", 0) == 0) {
+    std::istringstream ss(line);
+    std::string a;
+    mat3<T> g = mat3<T>::Zero();
+    if (!(ss >> a >> g(0, 0) >> g(0, 1) >> g(0, 2) >> g(1, 1) >> g(1, 2) >> g(2, 2)) ||
+        a != "cell_momentum")
+      fail("expected 'cell_momentum P00 P01 P02 P11 P12 P22'");
+    if (!g.allFinite())
+      fail("non-finite cell momentum");
+    ck.cell_momentum = g;
+    next("particles line");
+  }
   std::size_t n = 0;
   {
     std::istringstream ss(line);
@@ -136,7 +185,92 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     ck.p.add_with_mass(triclinic_cell<T>::wrap(s), d, m, v, w);
     ck.p.id.back() = static_cast<particle_id>(id);
   }
+  if (ck_version < 2)
+    return ck;
+  while (std::getline(in, line)) { // the optional contacts section, then nothing
+    ++lineno;
+    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
+      continue;
+    std::istringstream ss(line);
+    std::string a;
+    std::size_t k = 0;
+    if (!(ss >> a >> k) || a != "contacts" || !ck.contacts.empty())
+      fail("expected 'contacts <K>' or the end of the file");
+    ck.contacts.reserve(k);
+    std::vector<std::size_t> where(k); // line of each contact, for the duplicate check
+    for (std::size_t c = 0; c < k; ++c) {
+      next("contact line");
+      std::istringstream cs(line);
+      std::uint64_t ia = 0, ib = 0;
+      vec3<T> u = vec3<T>::Zero();
+      if (!(cs >> ia >> ib >> u[0] >> u[1] >> u[2]))
+        fail("expected 5 numbers: id_a id_b ux uy uz");
+      if (!(ia < ib) || ib >= n)
+        fail("contact ids must satisfy id_a < id_b < N = " + std::to_string(n));
+      if (!u.allFinite())
+        fail("non-finite tangential spring");
+      ck.contacts.push_back({static_cast<particle_id>(ia), static_cast<particle_id>(ib), u});
+      where[c] = lineno;
+    }
+    std::vector<std::size_t> order(k);
+    for (std::size_t c = 0; c < k; ++c)
+      order[c] = c;
+    std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      const auto &cx = ck.contacts[x], &cy = ck.contacts[y];
+      return cx.a != cy.a ? cx.a < cy.a : cx.b != cy.b ? cx.b < cy.b : x < y;
+    });
+    for (std::size_t c = 1; c < k; ++c) {
+      const auto &x = ck.contacts[order[c - 1]], &y = ck.contacts[order[c]];
+      if (x.a == y.a && x.b == y.b) {
+        lineno = where[order[c]];
+        fail("contact " + std::to_string(y.a) + " " + std::to_string(y.b) +
+             " appears twice (first at line " + std::to_string(where[order[c - 1]]) + ")");
+      }
+    }
+  }
   return ck;
+}
+
+/// The checkpoint of a simulation's current state: particles, cell, the cell momentum of a
+/// stress-controlled ensemble and the active tangential springs.
+template <class Sim>
+checkpoint<typename Sim::scalar_type>
+make_checkpoint(const Sim& sim, typename Sim::scalar_type time, std::uint64_t step) {
+  using T = typename Sim::scalar_type;
+  using H = typename Sim::law_type::history_type;
+  checkpoint<T> ck{sim.state(), sim.cell(), time, step, std::nullopt, {}};
+  if constexpr (requires { sim.ensemble().cell_momentum(); })
+    ck.cell_momentum = mat3<T>(sim.ensemble().cell_momentum());
+  if constexpr (std::same_as<H, vec3<T>>)
+    ck.contacts = sim.contact_histories();
+  else
+    static_assert(!Sim::law_type::has_history,
+                  "checkpoints store vector histories only (the tangential spring)");
+  return ck;
+}
+
+/// What resume() restored.
+struct resumed {
+  bool cell_momentum = false; ///< the ensemble took the checkpoint's cell momentum
+  std::size_t contacts = 0;   ///< pairs holding a spring afterwards
+};
+
+/// Give `sim`, built from ck.p and ck.cell, the checkpoint's cell momentum (when both the
+/// ensemble and the file have one) and springs (when the law keeps them), and recompute its
+/// forces without advancing the springs (simulation::set_contact_histories).
+template <class Sim>
+resumed resume(Sim& sim, const checkpoint<typename Sim::scalar_type>& ck) {
+  using T = typename Sim::scalar_type;
+  resumed r;
+  if constexpr (requires(const mat3<T>& g) { sim.ensemble().set_cell_momentum(g); }) {
+    if (ck.cell_momentum) {
+      sim.ensemble().set_cell_momentum(*ck.cell_momentum);
+      r.cell_momentum = true;
+    }
+  }
+  if constexpr (Sim::law_type::has_history)
+    r.contacts = sim.set_contact_histories(ck.contacts);
+  return r;
 }
 
 } // namespace gdem::io
