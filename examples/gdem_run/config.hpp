@@ -61,6 +61,8 @@ struct config {
   double min_volume_fraction = 0.1;
   std::string progress = "auto";
   bool overwrite = false;
+  std::string restart;                ///< checkpoint to continue from ("" = a new run)
+  std::uint64_t checkpoint_every = 0; ///< steps between state_checkpoint.txt writes (0 = never)
   std::string config_file;
 };
 
@@ -149,7 +151,13 @@ inline po::options_description describe(config& c) {
     ("run.min_volume_fraction", po::value(&c.min_volume_fraction)->default_value(c.min_volume_fraction),
      "stop as runaway dilation when phi falls below this after preparation [-], in [0, 0.5)")
     ("run.progress", po::value(&c.progress)->default_value(c.progress),
-     "auto (live line on a TTY, plain lines otherwise) | plain | none");
+     "auto (live line on a TTY, plain lines otherwise) | plain | none")
+    ("run.restart", po::value(&c.restart)->default_value(c.restart),
+     "checkpoint file to continue from (state_final.txt, state_checkpoint.txt or "
+     "state_last_good.txt of an earlier run): no preparation, run.steps of production with this "
+     "config's law and ensemble; the system.* packing keys are then unused")
+    ("run.checkpoint_every", po::value(&c.checkpoint_every)->default_value(c.checkpoint_every),
+     "write state_checkpoint.txt (the last sampled state) every this many steps [-], 0 = never");
   // clang-format on
   return d;
 }

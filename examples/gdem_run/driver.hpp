@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <vector>
 
 namespace gdem_run {
@@ -44,6 +45,8 @@ struct setup {
   T mean_diameter = 1;
   T mean_mass = 1; ///< mass of a sphere of the mean diameter
   T cell_mass = 0; ///< W_g
+  /// run.restart: the checkpoint the run continues from (particles and cell are its own).
+  std::optional<gdem::io::checkpoint<T>> restart;
 };
 
 inline setup make_setup(const config& c) {
@@ -52,18 +55,28 @@ inline setup make_setup(const config& c) {
   s.mean_mass = c.density * std::numbers::pi * std::pow(s.mean_diameter, 3) / 6.0;
   s.cal = gdem::calibrate_hooke<T>(c.friction, c.kn, s.mean_mass, c.gamma_n_tc, c.kt_over_kn,
                                    c.gamma_t_over_gamma_n, c.dt_over_tc);
-  auto [p, cell] = gdem::random_packing<T>({.particles = c.particles,
-                                            .volume_fraction = c.initial_volume_fraction,
-                                            .seed = c.seed,
-                                            .d_min = c.diameter_min,
-                                            .d_max = c.diameter_max,
-                                            .density = c.density});
-  s.particles = std::move(p);
-  s.cell = std::move(cell);
+  if (!c.restart.empty()) {
+    try {
+      s.restart = gdem::io::read_checkpoint<T>(c.restart);
+    } catch (const gdem::parameter_error& e) {
+      throw gdem::parameter_error("run.restart", e.what());
+    }
+    s.particles = s.restart->p;
+    s.cell = s.restart->cell;
+  } else {
+    auto [p, cell] = gdem::random_packing<T>({.particles = c.particles,
+                                              .volume_fraction = c.initial_volume_fraction,
+                                              .seed = c.seed,
+                                              .d_min = c.diameter_min,
+                                              .d_max = c.diameter_max,
+                                              .density = c.density});
+    s.particles = std::move(p);
+    s.cell = std::move(cell);
+  }
   const T wg = c.cell_frequency * std::sqrt(c.kn / s.mean_mass);
   s.cell_mass = c.cell_mass > 0
                     ? c.cell_mass
-                    : T(c.particles) * c.kn * s.mean_diameter * s.mean_diameter / (wg * wg);
+                    : T(s.particles.size()) * c.kn * s.mean_diameter * s.mean_diameter / (wg * wg);
   return s;
 }
 
@@ -88,11 +101,9 @@ struct run_context {
   std::vector<sample> production;
   std::uint64_t global_step = 0;
   T time_offset = 0;
-  // Last good state, refreshed at every sample.
-  gdem::particles<T> good_p;
-  gdem::triclinic_cell<T> good_cell;
-  T good_time = 0;
-  std::uint64_t good_step = 0;
+  // Last good state (particles, cell, cell momentum, springs), refreshed at every sample.
+  gdem::io::checkpoint<T> good;
+  std::uint64_t last_checkpoint = 0; ///< global step of the last state_checkpoint.txt
 
   run_context(const config& c, const setup& s, gdem::io::json& m)
       : cfg(c), su(s), meta(m), prog(c.progress) {}
@@ -112,10 +123,31 @@ struct run_context {
 
   template <class Sim>
   void remember(const Sim& sim) {
-    good_p = sim.state();
-    good_cell = sim.cell();
-    good_time = time_offset + sim.time();
-    good_step = global_step;
+    good = gdem::io::make_checkpoint(sim, time_offset + sim.time(), global_step);
+    if (cfg.checkpoint_every > 0 && global_step >= last_checkpoint + cfg.checkpoint_every) {
+      gdem::io::write_checkpoint((fs::path(cfg.output) / "state_checkpoint.txt").string(), good);
+      last_checkpoint = global_step;
+    }
+  }
+
+  /// run.restart: give `sim` (built from the checkpoint's particles and cell) its springs and
+  /// cell momentum, and continue the step count and time from the checkpoint.
+  template <class Sim>
+  void resume(Sim& sim) {
+    const auto& ck = *su.restart;
+    const gdem::io::resumed r = gdem::io::resume(sim, ck);
+    global_step = ck.step;
+    last_checkpoint = ck.step;
+    time_offset = ck.time;
+    auto& m = meta["restart_result"];
+    m["file"] = cfg.restart;
+    m["step"] = ck.step;
+    m["time"] = ck.time;
+    m["contacts_in_file"] = ck.contacts.size();
+    m["springs_restored"] = r.contacts;
+    m["cell_momentum_in_file"] = ck.cell_momentum.has_value();
+    m["cell_momentum_restored"] = r.cell_momentum;
+    remember(sim);
   }
 
   template <class Sim>
@@ -157,12 +189,11 @@ struct run_context {
   /// Write the last good state and the diagnosis.
   void fail(const std::string& diagnosis) {
     const fs::path out(cfg.output);
-    gdem::io::write_checkpoint((out / "state_last_good.txt").string(), good_p, good_cell, good_time,
-                               good_step);
+    gdem::io::write_checkpoint((out / "state_last_good.txt").string(), good);
     meta["status"] = "failed";
     meta["diagnosis"] = diagnosis;
     meta["last_good_state"] = "state_last_good.txt";
-    meta["last_good_step"] = good_step;
+    meta["last_good_step"] = good.step;
     write_meta();
   }
 };
@@ -217,6 +248,14 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
   const bool compress_first = c.preparation == "compress_then_shear";
   gdem::stress_control<T> sc{c.pressure, compress_first ? T(0) : tau, ctx.su.cell_mass,
                              (imposed_rate && !compress_first) ? c.shear_rate : T(0)};
+  if (ctx.su.restart) { // production only, with the applied stress (or rate) on
+    sc.shear_stress = tau;
+    sc.shear_rate = imposed_rate ? c.shear_rate : T(0);
+    gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, Ensemble(sc), nb, ctx.step_opts());
+    ctx.resume(sim);
+    produce(sim, ctx, true);
+    return;
+  }
   gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, Ensemble(sc), nb, ctx.step_opts());
   ctx.remember(sim);
   if (compress_first) {
@@ -255,6 +294,13 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
 template <class Law, class Neighbour>
 void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
   const auto& c = ctx.cfg;
+  if (ctx.su.restart) { // simple shear of the checkpoint's cell at its volume
+    gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, gdem::constant_volume<T>(c.shear_rate),
+                         nb, ctx.step_opts());
+    ctx.resume(sim);
+    produce(sim, ctx, false);
+    return;
+  }
   const T dt = ctx.su.cal.dt;
   const T phi0 = ctx.su.particles.total_solid_volume() / ctx.su.cell.volume();
   // phi(t) = phi0 exp(3 rate t): choose the step count, then the rate that lands exactly.
@@ -291,6 +337,8 @@ template <class Law, class Neighbour>
 void run_fixed(run_context& ctx, const Law& law, const Neighbour& nb) {
   gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, gdem::fixed_cell<T>{}, nb,
                        ctx.step_opts());
+  if (ctx.su.restart)
+    ctx.resume(sim);
   produce(sim, ctx, false);
 }
 

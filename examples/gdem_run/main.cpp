@@ -5,7 +5,8 @@
 //   gdem-run --help                                  (every key: unit, default, allowed range)
 //
 // Writes into run.output: thermo.csv (one row per sample), run.json (parameters, derived values,
-// units, conventions, status), summary.json (steady means and errors), state_final.txt.
+// units, conventions, status), summary.json (steady means and errors), state_final.txt (and
+// state_checkpoint.txt every run.checkpoint_every steps); run.restart continues from any of them.
 // Exit status: 0 success; 1 bad configuration (nothing written); 3 the run failed (diagnosis in
 // run.json, last good state in state_last_good.txt); 2 any other error.
 #include "driver.hpp"
@@ -51,6 +52,8 @@ gdem::io::json parameters_json(const config& c) {
   j["run.sort_every"] = c.sort_every;
   j["run.max_inertial_number"] = c.max_inertial_number;
   j["run.min_volume_fraction"] = c.min_volume_fraction;
+  j["run.restart"] = c.restart;
+  j["run.checkpoint_every"] = c.checkpoint_every;
   return j;
 }
 
@@ -178,8 +181,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   ctx.thermo.close();
-  gdem::io::write_checkpoint((fs::path(cfg.output) / "state_final.txt").string(), ctx.good_p,
-                             ctx.good_cell, ctx.good_time, ctx.good_step);
+  gdem::io::write_checkpoint((fs::path(cfg.output) / "state_final.txt").string(), ctx.good);
   summary_options so;
   so.diameter = su.mean_diameter;
   so.density = cfg.density;

@@ -34,6 +34,10 @@ expect_error neighbour.cutoff --system.particles=10 --system.initial_volume_frac
 printf '[system]\nparticles = 100\n[ensemble]\nbogus = 3\n' > "$tmp/bad.ini"
 expect_error ensemble.bogus --config "$tmp/bad.ini"
 expect_error config --config "$tmp/missing.ini"
+# Restart files: missing, and one refused with its line.
+expect_error run.restart --run.restart="$tmp/missing_state.txt"
+printf 'gdem_checkpoint 2\ntime 0 step 0\ncell 5 0 0 5 0 5\nparticles 2\n0 1 1 0.1 0.1 0.1 0 0 0 0 0 0\n0 1 1 0.5 0.5 0.5 0 0 0 0 0 0\n' > "$tmp/dup.txt"
+expect_error "dup.txt:6: particle ids" --run.restart="$tmp/dup.txt"
 # --help lists every key with its default.
 help=$("$run" --help)
 for k in system.particles system.seed system.initial_volume_fraction ensemble.volume_fraction \

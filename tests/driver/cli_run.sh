@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # gdem-run end to end on a tiny system: outputs exist, thermo.csv has the documented columns,
-# run.json and summary.json parse, a re-run into the same folder is refused.
+# run.json and summary.json parse, a re-run into the same folder is refused, periodic checkpoints
+# are written, and a restart from the final state continues its step count with its springs.
 set -u
 run=$1
 tmp=$(mktemp -d)
@@ -8,9 +9,9 @@ trap 'rm -rf "$tmp"' EXIT
 pass=0 fail=0
 check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
 "$run" --system.particles=120 --run.steps=600 --run.sample_every=50 --run.preparation_max_steps=3000 \
-  --run.output="$tmp/a" --run.progress=plain 2>"$tmp/err.txt" >/dev/null
+  --run.checkpoint_every=1000 --run.output="$tmp/a" --run.progress=plain 2>"$tmp/err.txt" >/dev/null
 check "exit 0" "[ $? -eq 0 ]"
-for f in thermo.csv run.json summary.json state_final.txt; do check "$f written" "[ -s $tmp/a/$f ]"; done
+for f in thermo.csv run.json summary.json state_final.txt state_checkpoint.txt; do check "$f written" "[ -s $tmp/a/$f ]"; done
 hdr=$(head -1 "$tmp/a/thermo.csv")
 for col in step time phi p sigma_xx sigma_yy sigma_zz sigma_xy sigma_xz sigma_yz L_xx L_xy gamma_dot I mu1 F_xy contacts; do
   check "column $col" "tr ',' '\n' <<<'$hdr' | grep -qx '$col'"
@@ -19,5 +20,12 @@ check "progress on stderr" "grep -q 'steps/s' $tmp/err.txt"
 check "json parses" "python3 -c 'import json,sys; r=json.load(open(\"$tmp/a/run.json\")); s=json.load(open(\"$tmp/a/summary.json\")); assert r[\"status\"]==\"completed\"; assert \"tc\" in r[\"derived\"] and \"cell_mass_W_g\" in r[\"derived\"]; assert \"mean\" in s[\"steady\"][\"phi\"]'"
 "$run" --system.particles=120 --run.steps=10 --run.output="$tmp/a" --run.progress=none >/dev/null 2>&1
 check "re-run refused" "[ $? -eq 1 ]"
+check "checkpoints keep springs" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 2' && grep -q '^cell_momentum ' $tmp/a/state_final.txt"
+last=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_final.txt")
+"$run" --run.restart="$tmp/a/state_final.txt" --run.steps=200 --run.sample_every=50 \
+  --run.output="$tmp/b" --run.progress=none >/dev/null 2>"$tmp/err_b.txt"
+check "restart exit 0" "[ $? -eq 0 ]"
+check "restart continues the step count" "[ \"\$(sed -n 2p $tmp/b/thermo.csv | cut -d, -f1)\" = '$last' ] && [ \"\$(tail -1 $tmp/b/thermo.csv | cut -d, -f1)\" = \"\$(($last + 200))\" ]"
+check "restart restores springs and cell momentum" "python3 -c 'import json; r=json.load(open(\"$tmp/b/run.json\"))[\"restart_result\"]; assert r[\"step\"]==$last and r[\"springs_restored\"]==r[\"contacts_in_file\"]>0 and r[\"cell_momentum_restored\"], r'"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
