@@ -155,9 +155,12 @@ inline po::options_description describe(config& c) {
     ("run.restart", po::value(&c.restart)->default_value(c.restart),
      "checkpoint file to continue from (state_final.txt, state_checkpoint.txt or "
      "state_last_good.txt of an earlier run): no preparation, run.steps of production with this "
-     "config's law and ensemble; the system.* packing keys are then unused")
+     "config's law and ensemble; particles and cell from the file, so system.particles, "
+     "system.seed and system.initial_volume_fraction are unused (the other system.* keys set "
+     "the units and must describe the file's particles)")
     ("run.checkpoint_every", po::value(&c.checkpoint_every)->default_value(c.checkpoint_every),
-     "write state_checkpoint.txt (the last sampled state) every this many steps [-], 0 = never");
+     "write state_checkpoint.txt (the production state at the first sample at or after each "
+     "multiple of this many steps) [-], 0 = never");
   // clang-format on
   return d;
 }

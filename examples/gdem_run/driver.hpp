@@ -24,7 +24,9 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <numbers>
 #include <optional>
+#include <sstream>
 #include <vector>
 
 namespace gdem_run {
@@ -49,6 +51,30 @@ struct setup {
   std::optional<gdem::io::checkpoint<T>> restart;
 };
 
+/// The system.* keys that set the units (mean diameter and mass, hence dt, gamma and W_g) must
+/// describe the restart file's particles: the earlier run's config is the one to pass.
+inline void check_restart_particles(const config& c, const gdem::particles<T>& p) {
+  const T tol = 1e-9;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const T d = 2 * p.radius[i];
+    auto off = [&](const char* key, const std::string& what) {
+      std::ostringstream os;
+      os.precision(17);
+      os << "particle " << p.id[i] << " of run.restart " << what
+         << "; pass the system.* keys of the run that wrote the file (they set the units, dt "
+            "and the cell mass)";
+      throw gdem::parameter_error(key, os.str());
+    };
+    if (d < c.diameter_min * (1 - tol))
+      off("system.diameter_min", "has diameter " + std::to_string(d) + " < system.diameter_min");
+    if (d > c.diameter_max * (1 + tol))
+      off("system.diameter_max", "has diameter " + std::to_string(d) + " > system.diameter_max");
+    const T rho = p.mass[i] / (std::numbers::pi * d * d * d / 6);
+    if (std::abs(rho / c.density - 1) > tol)
+      off("system.density", "has density " + std::to_string(rho) + " != system.density");
+  }
+}
+
 inline setup make_setup(const config& c) {
   setup s;
   s.mean_diameter = 0.5 * (c.diameter_min + c.diameter_max);
@@ -63,6 +89,7 @@ inline setup make_setup(const config& c) {
     }
     s.particles = s.restart->p;
     s.cell = s.restart->cell;
+    check_restart_particles(c, s.particles);
   } else {
     auto [p, cell] = gdem::random_packing<T>({.particles = c.particles,
                                               .volume_fraction = c.initial_volume_fraction,
@@ -103,6 +130,7 @@ struct run_context {
   T time_offset = 0;
   // Last good state (particles, cell, cell momentum, springs), refreshed at every sample.
   gdem::io::checkpoint<T> good;
+  bool good_in_production = false;
   std::uint64_t last_checkpoint = 0; ///< global step of the last state_checkpoint.txt
 
   run_context(const config& c, const setup& s, gdem::io::json& m)
@@ -121,10 +149,15 @@ struct run_context {
     std::ofstream((fs::path(cfg.output) / "run.json").string()) << meta.dump();
   }
 
+  /// Keep the state as the last good one; in production, also write state_checkpoint.txt at
+  /// the first sample at or after each multiple of run.checkpoint_every (a restart runs
+  /// production, so preparation states are not offered as checkpoints).
   template <class Sim>
-  void remember(const Sim& sim) {
+  void remember(const Sim& sim, bool production = false) {
     good = gdem::io::make_checkpoint(sim, time_offset + sim.time(), global_step);
-    if (cfg.checkpoint_every > 0 && global_step >= last_checkpoint + cfg.checkpoint_every) {
+    good_in_production = production;
+    const std::uint64_t every = cfg.checkpoint_every;
+    if (production && every > 0 && global_step / every > last_checkpoint / every) {
       gdem::io::write_checkpoint((fs::path(cfg.output) / "state_checkpoint.txt").string(), good);
       last_checkpoint = global_step;
     }
@@ -147,7 +180,8 @@ struct run_context {
     m["springs_restored"] = r.contacts;
     m["cell_momentum_in_file"] = ck.cell_momentum.has_value();
     m["cell_momentum_restored"] = r.cell_momentum;
-    remember(sim);
+    m["particles"] = ck.p.size();
+    remember(sim, true);
   }
 
   template <class Sim>
@@ -164,7 +198,7 @@ struct run_context {
                         std::to_string(global_step));
     if (runaway_checks)
       check_runaway(s); // before remember(): the last good state stays the previous sample
-    remember(sim);
+    remember(sim, phase == 1);
     return s;
   }
 
@@ -194,6 +228,7 @@ struct run_context {
     meta["diagnosis"] = diagnosis;
     meta["last_good_state"] = "state_last_good.txt";
     meta["last_good_step"] = good.step;
+    meta["last_good_phase"] = good_in_production ? "production" : "preparation";
     write_meta();
   }
 };

@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
   d["mean_diameter"] = su.mean_diameter;
   d["mean_particle_mass"] = su.mean_mass;
   d["initial_cell_side"] = su.cell.h()(0, 0);
+  d["particles"] = su.particles.size(); // the restart file's count with run.restart
   auto& u = meta["units"];
   u["length"] = "mean diameter a";
   u["stiffness"] = "kn";

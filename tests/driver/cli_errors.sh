@@ -38,6 +38,11 @@ expect_error config --config "$tmp/missing.ini"
 expect_error run.restart --run.restart="$tmp/missing_state.txt"
 printf 'gdem_checkpoint 2\ntime 0 step 0\ncell 5 0 0 5 0 5\nparticles 2\n0 1 1 0.1 0.1 0.1 0 0 0 0 0 0\n0 1 1 0.5 0.5 0.5 0 0 0 0 0 0\n' > "$tmp/dup.txt"
 expect_error "dup.txt:6: particle ids" --run.restart="$tmp/dup.txt"
+printf 'gdem_checkpoint 2\ntime 0 step 0\ncell 5 0 0 5 0 5\nparticles 2\n0 1 1 0.1 0.1 0.1 0 0 0 0 0 0\n1 1 1 0.5 0.5 0.5 0 0 0 0 0 0\ncontacts -1\n' > "$tmp/neg.txt"
+expect_error "neg.txt:7: expected 'contacts <K>'" --run.restart="$tmp/neg.txt"
+head -6 "$tmp/neg.txt" > "$tmp/ok.txt"
+expect_error system.density --run.restart="$tmp/ok.txt" --system.density=1 # the file has 6/pi
+expect_error system.diameter_max --run.restart="$tmp/ok.txt" --system.diameter_max=0.95 --system.diameter_min=0.9
 # --help lists every key with its default.
 help=$("$run" --help)
 for k in system.particles system.seed system.initial_volume_fraction ensemble.volume_fraction \

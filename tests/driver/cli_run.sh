@@ -20,12 +20,20 @@ check "progress on stderr" "grep -q 'steps/s' $tmp/err.txt"
 check "json parses" "python3 -c 'import json,sys; r=json.load(open(\"$tmp/a/run.json\")); s=json.load(open(\"$tmp/a/summary.json\")); assert r[\"status\"]==\"completed\"; assert \"tc\" in r[\"derived\"] and \"cell_mass_W_g\" in r[\"derived\"]; assert \"mean\" in s[\"steady\"][\"phi\"]'"
 "$run" --system.particles=120 --run.steps=10 --run.output="$tmp/a" --run.progress=none >/dev/null 2>&1
 check "re-run refused" "[ $? -eq 1 ]"
-check "checkpoints keep springs" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 2' && grep -q '^cell_momentum ' $tmp/a/state_final.txt"
+check "checkpoints keep springs and P_g" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 2' && grep -q '^cell_momentum ' $tmp/a/state_final.txt && grep -q '^contacts [1-9]' $tmp/a/state_final.txt"
 last=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_final.txt")
 "$run" --run.restart="$tmp/a/state_final.txt" --run.steps=200 --run.sample_every=50 \
   --run.output="$tmp/b" --run.progress=none >/dev/null 2>"$tmp/err_b.txt"
 check "restart exit 0" "[ $? -eq 0 ]"
 check "restart continues the step count" "[ \"\$(sed -n 2p $tmp/b/thermo.csv | cut -d, -f1)\" = '$last' ] && [ \"\$(tail -1 $tmp/b/thermo.csv | cut -d, -f1)\" = \"\$(($last + 200))\" ]"
 check "restart restores springs and cell momentum" "python3 -c 'import json; r=json.load(open(\"$tmp/b/run.json\"))[\"restart_result\"]; assert r[\"step\"]==$last and r[\"springs_restored\"]==r[\"contacts_in_file\"]>0 and r[\"cell_momentum_restored\"], r'"
+# From the periodic checkpoint, another ensemble and law: constant_volume, frictionless.
+ck=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_checkpoint.txt")
+"$run" --run.restart="$tmp/a/state_checkpoint.txt" --ensemble.type=constant_volume \
+  --contact.law=frictionless --run.steps=100 --run.sample_every=50 --run.output="$tmp/c" \
+  --run.progress=none >/dev/null 2>"$tmp/err_c.txt"
+check "restart from state_checkpoint.txt exit 0" "[ $? -eq 0 ]"
+check "periodic checkpoint from production" "[ $ck -ge 3000 ] && [ \"\$(sed -n 2p $tmp/c/thermo.csv | cut -d, -f1)\" = '$ck' ]"
+check "frictionless restart has no springs" "python3 -c 'import json; r=json.load(open(\"$tmp/c/run.json\"))[\"restart_result\"]; assert r[\"springs_restored\"]==0 and not r[\"cell_momentum_restored\"] and r[\"cell_momentum_in_file\"], r'"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -99,8 +99,13 @@ T max_deviation(const A& a, const B& b) {
 
 } // namespace
 
-TEST_CASE("a checkpoint keeps every number, and a restart continues the re-evaluated run bitwise") {
+namespace {
+void bitwise_restart(unsigned threads, std::size_t sort_every) {
+  CAPTURE(threads);
+  CAPTURE(sort_every);
   paper_setup su;
+  su.opt.threads = threads;
+  su.opt.sort_every = sort_every; // a restart sorts at its rebuild, the same for both runs
   auto a = su.make(su.start.first, su.start.second);
   a.run(600);
   const auto ck = gdem::io::make_checkpoint(a, a.time(), a.step_count());
@@ -139,6 +144,14 @@ TEST_CASE("a checkpoint keeps every number, and a restart continues the re-evalu
   const auto r = gdem::io::resume(b, back);
   CHECK(r.cell_momentum);
   CHECK(r.contacts == ck.contacts.size());
+  // The springs are exactly the file's (the restart's force pass does not re-cap them).
+  const auto hr = b.contact_histories();
+  REQUIRE(hr.size() == ck.contacts.size());
+  for (std::size_t k = 0; k < hr.size(); ++k) {
+    CHECK(hr[k].a == ck.contacts[k].a);
+    CHECK(hr[k].b == ck.contacts[k].b);
+    CHECK(hr[k].h == ck.contacts[k].h);
+  }
   // The original, given its own springs the same way, is the same state in the same lists.
   a.set_contact_histories(a.contact_histories());
   const auto ha = a.contact_histories(), hb = b.contact_histories();
@@ -149,12 +162,23 @@ TEST_CASE("a checkpoint keeps every number, and a restart continues the re-evalu
     CHECK(ha[k].h == hb[k].h);
   }
   CHECK(a.stress() == b.stress());
+  auto c = su.make(back.p, back.cell); // a second restart from the same file
+  gdem::io::resume(c, back);
   for (int k = 0; k < 300; ++k) {
     a.step();
     b.step();
+    c.step();
   }
+  check_same_state(b, c);
+  CHECK(b.stress() == c.stress());
   check_same_state(a, b);
   CHECK(a.stress() == b.stress());
+}
+} // namespace
+
+TEST_CASE("a checkpoint keeps every number, and a restart continues the re-evaluated run bitwise") {
+  bitwise_restart(1, 0);
+  bitwise_restart(2, 8);
 }
 
 TEST_CASE("a restart with the springs and the cell momentum follows the uninterrupted run") {
@@ -206,6 +230,7 @@ TEST_CASE("set_contact_histories refuses bad ids and repeated pairs, and keeps t
   a.run(50);
   const auto before = a.contact_histories();
   REQUIRE(!before.empty());
+  auto untouched = a;
   auto bad = before;
   std::swap(bad[0].a, bad[0].b); // a > b
   CHECK_THROWS_WITH_AS(a.set_contact_histories(bad), doctest::Contains("contact_histories"),
@@ -217,10 +242,18 @@ TEST_CASE("set_contact_histories refuses bad ids and repeated pairs, and keeps t
   bad.push_back(before[0]); // twice
   CHECK_THROWS_WITH_AS(a.set_contact_histories(bad), doctest::Contains("once"),
                        gdem::parameter_error);
-  const auto after = a.contact_histories();
-  REQUIRE(after.size() == before.size());
+  // The refused calls changed nothing: the run goes on (through list updates) as without them.
+  const std::size_t refilterings = a.neighbour().inner_rebuild_count();
+  for (int k = 0; k < 200; ++k) {
+    a.step();
+    untouched.step();
+  }
+  REQUIRE(a.neighbour().inner_rebuild_count() > refilterings);
+  check_same_state(a, untouched);
+  const auto after = a.contact_histories(), ref = untouched.contact_histories();
+  REQUIRE(after.size() == ref.size());
   for (std::size_t k = 0; k < after.size(); ++k)
-    CHECK(after[k].h == before[k].h);
+    CHECK(after[k].h == ref[k].h);
   // A law without history checkpoints no contacts.
   auto [p, c] = gdem_test::dense_packing({.n = 100, .phi = 0.6, .seed = 2});
   gdem::simulation f(p, c, gdem::frictionless<T>({1.0, 0.1}), gdem::fixed_cell<T>{},
@@ -273,4 +306,97 @@ TEST_CASE("a bad checkpoint is refused with its file and line") {
   // Comments and blank lines are allowed anywhere.
   put(bad.path, head + "# springs\n\n" + text.substr(at + 1) + "\n# end\n");
   CHECK(gdem::io::read_checkpoint<T>(bad.path).contacts.size() == a.history().active_count());
+}
+
+TEST_CASE("a restart without springs still recomputes the forces with the cell momentum") {
+  // Frictionless spheres under constant_stress: the damping sees L = P_g / W_g, which the
+  // constructor (P_g = 0) did not know.
+  paper_setup su;
+  auto make = [&](const gdem::particles<T>& p, const gdem::triclinic_cell<T>& c) {
+    return gdem::simulation(p, c, gdem::frictionless<T>({1.0, su.cal.gamma_n}),
+                            gdem::constant_stress<T>(su.sc), gdem::verlet_list<T>(0.2), su.opt);
+  };
+  auto a = make(su.start.first, su.start.second);
+  a.run(300);
+  const auto ck = gdem::io::make_checkpoint(a, a.time(), a.step_count());
+  CHECK(ck.contacts.empty());
+  REQUIRE(ck.cell_momentum);
+  auto b = make(ck.p, ck.cell);
+  const mat3 at_construction = b.stress();
+  const auto r = gdem::io::resume(b, ck);
+  CHECK(r.cell_momentum);
+  CHECK(r.contacts == 0);
+  a.set_contact_histories({});
+  CHECK(b.stress() == a.stress());
+  CHECK(b.stress() != at_construction);
+  for (int k = 0; k < 100; ++k) {
+    a.step();
+    b.step();
+  }
+  check_same_state(a, b);
+}
+
+TEST_CASE("an ensemble keeps of a given cell momentum what it can evolve") {
+  mat3 g;
+  g << 1.0, 0.5, -0.25, 9.0, 2.0, 0.125, 7.0, 8.0, 3.0; // lower triangle: ignored
+  gdem::stress_control<T> sc;
+  sc.cell_mass = 10.0;
+  sc.shear_rate = 1e-3;
+  gdem::per_component_stress<T> per(sc);
+  per.set_cell_momentum(g);
+  mat3 upper = g.triangularView<Eigen::Upper>();
+  CHECK(per.cell_momentum() == upper);
+  gdem::constant_stress<T> coupled(sc);
+  coupled.set_cell_momentum(g);
+  mat3 want = upper;
+  want.diagonal().setConstant(2.0); // the mean of 1, 2, 3: the coupled rule keeps them equal
+  CHECK(coupled.cell_momentum() == want);
+  gdem::pressure_shear_rate<T> rate(sc);
+  rate.set_cell_momentum(g);
+  want(0, 1) = 0; // L_xy is imposed
+  CHECK(rate.cell_momentum() == want);
+  CHECK(rate.velocity_gradient()(0, 1) == sc.shear_rate);
+  g(1, 1) = std::numeric_limits<T>::quiet_NaN();
+  CHECK_THROWS_AS(per.set_cell_momentum(g), gdem::parameter_error);
+}
+
+TEST_CASE("a version-1 checkpoint is still read, and a malformed section is refused") {
+  paper_setup su;
+  auto a = su.make(su.start.first, su.start.second);
+  a.run(100);
+  temp_file f("v1.txt");
+  gdem::io::write_checkpoint(f.path, gdem::io::make_checkpoint(a, a.time(), a.step_count()));
+  const std::string v2 = slurp(f.path);
+  // Version 1: no cell_momentum line, no contacts section.
+  std::string v1 = v2.substr(0, v2.find("\ncontacts ") + 1);
+  const std::size_t m = v1.find("cell_momentum ");
+  v1.erase(m, v1.find('\n', m) + 1 - m);
+  v1.replace(0, std::string("gdem_checkpoint 2").size(), "gdem_checkpoint 1");
+  put(f.path, v1);
+  const auto ck = gdem::io::read_checkpoint<T>(f.path);
+  CHECK(ck.p.size() == a.state().size());
+  CHECK(!ck.cell_momentum);
+  CHECK(ck.contacts.empty());
+  for (std::size_t i = 0; i < ck.p.size(); ++i)
+    CHECK(ck.p.s[i] == a.state().s[i]);
+  const std::string head = v2.substr(0, v2.find("\ncontacts ") + 1);
+  std::size_t last = 0; // number of the last line of head
+  for (const char ch : head)
+    last += ch == '\n' ? 1 : 0;
+  auto refused = [&](const std::string& body, const std::string& what) {
+    put(f.path, body);
+    CAPTURE(what);
+    CHECK_THROWS_WITH_AS(gdem::io::read_checkpoint<T>(f.path), doctest::Contains(what.c_str()),
+                         gdem::parameter_error);
+  };
+  refused(head + "contacts -1\n", at_line(last + 1) + "expected 'contacts <K>' with 0 <= K");
+  refused(head + "contacts 99999999999999999999\n", at_line(last + 1) + "expected 'contacts <K>'");
+  refused(head + "contacts 0\ncontacts 1\n3 7 0.1 0 0\n",
+          at_line(last + 2) + "expected 'contacts <K>' or the end");
+  refused(head + "contacts 1\n3 7 0.1 0 0 9\n", at_line(last + 2) + "expected 5 numbers");
+  refused(head + "contacts 3\n3 7 0.1 0 0\n", at_line(last + 2) + "unexpected end of file");
+  refused(head + "contacts 1 2\n", at_line(last + 1) + "expected 'contacts <K>'");
+  std::string extra = v2;
+  extra.insert(extra.find('\n', extra.find("particles ")), " 5");
+  refused(extra, "expected 'particles <N>'");
 }

@@ -380,14 +380,19 @@ public:
   }
 
   /// Give the pairs these histories (every other pair: none), as on a restart: the pair list is
-  /// rebuilt, the histories are matched by particle id, and the forces and stress are
-  /// recomputed without advancing the springs (history_dt = 0, as LAMMPS's setup does on a
-  /// restart). The damping terms then see the stored velocities v(t) where the uninterrupted
-  /// run used the half-step ones, so a restarted run agrees with it to O(gamma dt) in the first
-  /// step's forces, not bitwise; two restarts from the same state agree bitwise. A contact
-  /// whose pair is not in the rebuilt list (farther apart than the cutoff and skin) is dropped.
-  /// Returns the number of pairs that hold an active history afterwards. Throws
-  /// parameter_error("contact_histories") for ids a >= b or of no particle.
+  /// rebuilt (and the particles sorted, when spatial sorting is on, so that two restarts from
+  /// the same state sort alike), the histories are matched by particle id, and the forces and
+  /// stress are recomputed without advancing the springs (history_dt = 0, as LAMMPS's setup
+  /// does on a restart). The springs afterwards are exactly the given ones, also where the
+  /// Coulomb cap of that force pass would have rescaled them. The forces differ from the
+  /// uninterrupted run's only in the damping terms, which see the stored velocities v(t) where
+  /// the running integrator used the half-step ones: a restarted run agrees with it to
+  /// O(gamma dt) in the first step's forces, not bitwise; two restarts from the same state
+  /// agree bitwise. A contact whose pair is not in the rebuilt list (farther apart than the
+  /// cutoff and skin, or of an id no particle has) is dropped. Returns the number of pairs
+  /// holding an active history afterwards. Throws parameter_error("contact_histories") for
+  /// ids a >= b, an id above the largest particle id, or a pair given twice; the simulation is
+  /// then unchanged.
   std::size_t set_contact_histories(const std::vector<id_history<typename Law::history_type>>& h) {
     particle_id max_id = 0;
     for (const auto id : p_.id)
@@ -396,8 +401,15 @@ public:
     histories_given_ = Law::has_history;
     force_rebuild_ = true;
     forces_zeroed_ = false;
+    kinetic_fresh_ = false; // summed again in the (possibly new) particle order
     motion_noted_ = false;
+    if (opt_.sort_every > 0)
+      builds_since_sort_ = opt_.sort_every - 1;
     compute_forces(T(0));
+    if constexpr (Law::has_history) { // the pass may have re-capped sliding springs: undo
+      history_.load(h, max_id);
+      history_.restore(pairs_, p_.id);
+    }
     compute_stress();
     return history_.active_count();
   }

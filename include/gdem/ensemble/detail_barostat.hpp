@@ -121,10 +121,20 @@ public:
   }
   [[nodiscard]] T cell_mass() const noexcept { return c_.cell_mass; }
   [[nodiscard]] const mat3<T>& cell_momentum() const noexcept { return pg_; }
+  /// Set P_g (e.g. from a checkpoint). Only what this ensemble can evolve is kept: the upper
+  /// triangle; for the coupled rule (constant_stress) the diagonal's mean on all three
+  /// diagonal components, which that rule keeps equal; for an imposed shear rate no P_xy (L_xy
+  /// is imposed). A momentum written by another ensemble thus becomes one this ensemble
+  /// conserves. The momentum, not the cell velocity L = P_g / W_g, is kept.
   void set_cell_momentum(const mat3<T>& p) {
     detail::require(c_.cell_mass > T(0), "ensemble.cell_mass",
                     "set the cell mass (or call for_particles) before the cell momentum");
+    detail::require(p.allFinite(), "ensemble.cell_momentum", "must be finite");
     pg_ = p.template triangularView<Eigen::Upper>();
+    if constexpr (Diag == diagonal_rule::coupled)
+      pg_.diagonal().setConstant(pg_.trace() / T(3));
+    if constexpr (ImposedShearRate)
+      pg_(0, 1) = T(0);
     update_l();
   }
   /// Accumulated work of the applied shear stress (for the extended-energy balance).

@@ -20,7 +20,8 @@
 //
 // make_checkpoint(sim, time, step) captures a simulation; resume(sim, ck) gives a simulation
 // built from ck.p and ck.cell the cell momentum and springs (simulation::set_contact_histories
-// says what a restart reproduces).
+// says what a restart reproduces). Particle ids must be 0..N-1 (as particles::add and
+// random_packing give them, and as reordering keeps them) for a file to be read back.
 #pragma once
 
 #include "gdem/contact/history.hpp"
@@ -31,6 +32,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -110,10 +112,26 @@ checkpoint<T> read_checkpoint(const std::string& path) {
       if (!line.empty() && line[0] != '#')
         return;
     }
-    throw parameter_error("checkpoint", path + ": unexpected end of file, expected " + what);
+    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
+                                            ": unexpected end of file, expected " + what);
   };
   auto fail = [&](const std::string& what) {
     throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) + ": " + what);
+  };
+  // A line is read whole: nothing may follow its fields.
+  auto complete = [](std::istringstream& ss) {
+    ss >> std::ws;
+    return ss.eof();
+  };
+  // A count: digits only (no sign), at most `limit`.
+  auto count = [](std::istringstream& ss, std::size_t& out, std::uint64_t limit) {
+    std::string t;
+    if (!(ss >> t) || t.empty() || t.size() > 19 ||
+        t.find_first_not_of("0123456789") != std::string::npos)
+      return false;
+    const std::uint64_t v = std::stoull(t);
+    out = static_cast<std::size_t>(v);
+    return v <= limit;
   };
   checkpoint<T> ck;
   int ck_version = 0;
@@ -131,7 +149,7 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::istringstream ss(line);
     std::string a, b;
     if (!(ss >> a >> ck.time >> b >> ck.step) || a != "time" || b != "step" ||
-        !std::isfinite(ck.time))
+        !std::isfinite(ck.time) || !complete(ss))
       fail("expected 'time <t> step <n>'");
   }
   next("cell line");
@@ -139,7 +157,8 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::istringstream ss(line);
     std::string a;
     mat3<T> h = mat3<T>::Zero();
-    if (!(ss >> a >> h(0, 0) >> h(0, 1) >> h(0, 2) >> h(1, 1) >> h(1, 2) >> h(2, 2)) || a != "cell")
+    if (!(ss >> a >> h(0, 0) >> h(0, 1) >> h(0, 2) >> h(1, 1) >> h(1, 2) >> h(2, 2)) ||
+        a != "cell" || !complete(ss))
       fail("expected 'cell Lx xy xz Ly yz Lz'");
     if (!h.allFinite() || h(0, 0) <= 0 || h(1, 1) <= 0 || h(2, 2) <= 0)
       fail("cell lengths must be finite and > 0");
@@ -151,7 +170,7 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::string a;
     mat3<T> g = mat3<T>::Zero();
     if (!(ss >> a >> g(0, 0) >> g(0, 1) >> g(0, 2) >> g(1, 1) >> g(1, 2) >> g(2, 2)) ||
-        a != "cell_momentum")
+        a != "cell_momentum" || !complete(ss))
       fail("expected 'cell_momentum P00 P01 P02 P11 P12 P22'");
     if (!g.allFinite())
       fail("non-finite cell momentum");
@@ -162,8 +181,10 @@ checkpoint<T> read_checkpoint(const std::string& path) {
   {
     std::istringstream ss(line);
     std::string a;
-    if (!(ss >> a >> n) || a != "particles" || n < 1)
-      fail("expected 'particles <N>' with N >= 1");
+    if (!(ss >> a) || a != "particles" || !count(ss, n, std::numeric_limits<particle_id>::max()) ||
+        n < 1 || !complete(ss))
+      fail("expected 'particles <N>' with 1 <= N <= " +
+           std::to_string(std::numeric_limits<particle_id>::max()));
   }
   std::vector<bool> seen(n, false);
   for (std::size_t i = 0; i < n; ++i) {
@@ -173,7 +194,8 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     T d = 0, m = 0;
     vec3<T> s = vec3<T>::Zero(), v = vec3<T>::Zero(), w = vec3<T>::Zero();
     if (!(ss >> id >> d >> m >> s[0] >> s[1] >> s[2] >> v[0] >> v[1] >> v[2] >> w[0] >> w[1] >>
-          w[2]))
+          w[2]) ||
+        !complete(ss))
       fail("expected 12 numbers: id diameter mass sx sy sz vx vy vz wx wy wz");
     if (id >= n || seen[id])
       fail("particle ids must be 0..N-1, each once");
@@ -187,6 +209,7 @@ checkpoint<T> read_checkpoint(const std::string& path) {
   }
   if (ck_version < 2)
     return ck;
+  bool contacts_seen = false;
   while (std::getline(in, line)) { // the optional contacts section, then nothing
     ++lineno;
     if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
@@ -194,23 +217,26 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::istringstream ss(line);
     std::string a;
     std::size_t k = 0;
-    if (!(ss >> a >> k) || a != "contacts" || !ck.contacts.empty())
+    if (contacts_seen || !(ss >> a) || a != "contacts")
       fail("expected 'contacts <K>' or the end of the file");
-    ck.contacts.reserve(k);
-    std::vector<std::size_t> where(k); // line of each contact, for the duplicate check
+    contacts_seen = true;
+    const std::uint64_t pairs = std::uint64_t(n) * (n - 1) / 2;
+    if (!count(ss, k, pairs) || !complete(ss))
+      fail("expected 'contacts <K>' with 0 <= K <= N (N - 1) / 2 = " + std::to_string(pairs));
+    std::vector<std::size_t> where; // line of each contact, for the duplicate check
     for (std::size_t c = 0; c < k; ++c) {
       next("contact line");
       std::istringstream cs(line);
       std::uint64_t ia = 0, ib = 0;
       vec3<T> u = vec3<T>::Zero();
-      if (!(cs >> ia >> ib >> u[0] >> u[1] >> u[2]))
+      if (!(cs >> ia >> ib >> u[0] >> u[1] >> u[2]) || !complete(cs))
         fail("expected 5 numbers: id_a id_b ux uy uz");
       if (!(ia < ib) || ib >= n)
         fail("contact ids must satisfy id_a < id_b < N = " + std::to_string(n));
       if (!u.allFinite())
         fail("non-finite tangential spring");
       ck.contacts.push_back({static_cast<particle_id>(ia), static_cast<particle_id>(ib), u});
-      where[c] = lineno;
+      where.push_back(lineno);
     }
     std::vector<std::size_t> order(k);
     for (std::size_t c = 0; c < k; ++c)
@@ -270,6 +296,8 @@ resumed resume(Sim& sim, const checkpoint<typename Sim::scalar_type>& ck) {
   }
   if constexpr (Sim::law_type::has_history)
     r.contacts = sim.set_contact_histories(ck.contacts);
+  else // no springs, but the forces' damping terms see the cell momentum's L
+    sim.set_contact_histories({});
   return r;
 }
 
