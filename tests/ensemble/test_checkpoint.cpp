@@ -8,6 +8,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -47,6 +48,19 @@ std::string at_line(std::size_t n) {
   std::ostringstream os;
   os << ':' << n << ": ";
   return os.str();
+}
+
+/// Number of lines of a text that ends with a newline.
+std::size_t lines_in(const std::string& text) {
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
+
+/// Write `body` to `path` and require the reader to refuse it with a message containing `what`.
+void refused(const std::string& path, const std::string& body, const std::string& what) {
+  put(path, body);
+  CAPTURE(what);
+  CHECK_THROWS_WITH_AS(gdem::io::read_checkpoint<double>(path), doctest::Contains(what.c_str()),
+                       gdem::parameter_error);
 }
 
 /// The paper's configuration on a small dense packing: Hooke with friction, the stress-controlled
@@ -273,14 +287,9 @@ TEST_CASE("a bad checkpoint is refused with its file and line") {
   const std::size_t at = text.find("\ncontacts ");
   REQUIRE(at != std::string::npos);
   const std::string head = text.substr(0, at + 1);
-  std::size_t contact_line = 1; // line number of the "contacts" line
-  for (const char ch : head)
-    contact_line += ch == '\n' ? 1 : 0;
+  const std::size_t contact_line = lines_in(head) + 1; // line number of the "contacts" line
   auto refused = [&](const std::string& body, const std::string& what) {
-    put(bad.path, body);
-    CAPTURE(what);
-    CHECK_THROWS_WITH_AS(gdem::io::read_checkpoint<T>(bad.path), doctest::Contains(what.c_str()),
-                         gdem::parameter_error);
+    ::refused(bad.path, body, what);
   };
   refused(head + "contacts 1\n7 3 0.1 0 0\n",
           at_line(contact_line + 1) + "contact ids must satisfy");
@@ -380,14 +389,9 @@ TEST_CASE("a version-1 checkpoint is still read, and a malformed section is refu
   for (std::size_t i = 0; i < ck.p.size(); ++i)
     CHECK(ck.p.s[i] == a.state().s[i]);
   const std::string head = v2.substr(0, v2.find("\ncontacts ") + 1);
-  std::size_t last = 0; // number of the last line of head
-  for (const char ch : head)
-    last += ch == '\n' ? 1 : 0;
+  const std::size_t last = lines_in(head); // number of the last line of head
   auto refused = [&](const std::string& body, const std::string& what) {
-    put(f.path, body);
-    CAPTURE(what);
-    CHECK_THROWS_WITH_AS(gdem::io::read_checkpoint<T>(f.path), doctest::Contains(what.c_str()),
-                         gdem::parameter_error);
+    ::refused(f.path, body, what);
   };
   refused(head + "contacts -1\n", at_line(last + 1) + "expected 'contacts <K>' with 0 <= K");
   refused(head + "contacts 99999999999999999999\n", at_line(last + 1) + "expected 'contacts <K>'");

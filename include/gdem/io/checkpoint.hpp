@@ -152,13 +152,18 @@ checkpoint<T> read_checkpoint(const std::string& path) {
         !std::isfinite(ck.time) || !complete(ss))
       fail("expected 'time <t> step <n>'");
   }
-  next("cell line");
-  {
+  // "<keyword> m00 m01 m02 m11 m12 m22" (an upper-triangular matrix) and nothing else.
+  auto upper = [&](const char* keyword, mat3<T>& m) {
     std::istringstream ss(line);
     std::string a;
-    mat3<T> h = mat3<T>::Zero();
-    if (!(ss >> a >> h(0, 0) >> h(0, 1) >> h(0, 2) >> h(1, 1) >> h(1, 2) >> h(2, 2)) ||
-        a != "cell" || !complete(ss))
+    m.setZero();
+    return (ss >> a >> m(0, 0) >> m(0, 1) >> m(0, 2) >> m(1, 1) >> m(1, 2) >> m(2, 2)) &&
+           a == keyword && complete(ss);
+  };
+  next("cell line");
+  {
+    mat3<T> h;
+    if (!upper("cell", h))
       fail("expected 'cell Lx xy xz Ly yz Lz'");
     if (!h.allFinite() || h(0, 0) <= 0 || h(1, 1) <= 0 || h(2, 2) <= 0)
       fail("cell lengths must be finite and > 0");
@@ -166,11 +171,8 @@ checkpoint<T> read_checkpoint(const std::string& path) {
   }
   next("particles line");
   if (ck_version >= 2 && line.rfind("cell_momentum", 0) == 0) {
-    std::istringstream ss(line);
-    std::string a;
-    mat3<T> g = mat3<T>::Zero();
-    if (!(ss >> a >> g(0, 0) >> g(0, 1) >> g(0, 2) >> g(1, 1) >> g(1, 2) >> g(2, 2)) ||
-        a != "cell_momentum" || !complete(ss))
+    mat3<T> g;
+    if (!upper("cell_momentum", g))
       fail("expected 'cell_momentum P00 P01 P02 P11 P12 P22'");
     if (!g.allFinite())
       fail("non-finite cell momentum");
