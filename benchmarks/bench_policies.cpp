@@ -45,7 +45,7 @@ gdem::io::checkpoint<T> dense_state(std::size_t n) {
   gdem::simulation shear(comp.state(), comp.cell(), gdem::hooke<T>(gdem::to_hooke_params(cal)),
                          gdem::constant_volume<T>(8.68e-4), gdem::verlet_list<T>(0.2), cal.dt);
   shear.run(4000);
-  return cache[n] = {shear.state(), shear.cell(), 0, 0, std::nullopt, {}};
+  return cache[n] = {shear.state(), shear.cell(), 0, 0};
 }
 
 template <class Law>

@@ -192,7 +192,7 @@ gdem::io::checkpoint<T> prepare(const options& o, const gdem::hooke_calibration<
             << ", mu_eff = -sxy/p = " << -shear.stress()(0, 1) / shear.pressure()
             << ", Z = " << 2.0 * double(shear.contact_count()) / double(o.particles) << " in "
             << seconds_since(t0) << " s\n";
-  return {shear.state(), shear.cell(), T(0), 0, std::nullopt, {}};
+  return {shear.state(), shear.cell(), T(0), 0};
 }
 
 template <class Nb>
@@ -256,8 +256,7 @@ gdem::io::checkpoint<T> read_lammps_data(const std::string& path, T erate) {
     usage(("malformed LAMMPS data file " + path).c_str());
   gdem::mat3<T> h;
   h << hi[0] - lo[0], xy, xz, 0, hi[1] - lo[1], yz, 0, 0, hi[2] - lo[2];
-  gdem::io::checkpoint<T> ck{
-      gdem::particles<T>{}, gdem::triclinic_cell<T>(h), T(0), 0, std::nullopt, {}};
+  gdem::io::checkpoint<T> ck{gdem::particles<T>{}, gdem::triclinic_cell<T>(h), T(0), 0};
   for (const auto& [id, a] : atoms) {
     const gdem::vec3<T> r(a.x - lo[0], a.y - lo[1], a.z - lo[2]);
     gdem::vec3<T> v = a.v;

@@ -46,8 +46,10 @@ struct checkpoint {
   triclinic_cell<T> cell;
   T time = 0;
   std::uint64_t step = 0;
-  std::optional<mat3<T>> cell_momentum;      ///< P_g (upper triangle), stress-controlled ensembles
-  std::vector<id_history<vec3<T>>> contacts; ///< tangential springs by particle id (a < b)
+  // Version 2. The initialisers keep `checkpoint<T>{p, cell, time, step}` (version-1 code)
+  // free of missing-initialiser warnings.
+  std::optional<mat3<T>> cell_momentum = std::nullopt; ///< P_g (upper triangle), stress ensembles
+  std::vector<id_history<vec3<T>>> contacts = {}; ///< tangential springs by particle id (a < b)
 };
 
 template <scalar T>
