@@ -406,6 +406,7 @@ public:
     if (opt_.sort_every > 0)
       builds_since_sort_ = opt_.sort_every - 1;
     compute_forces(T(0));
+    histories_given_ = false;         // consumed (also by a strategy that did not rebuild)
     if constexpr (Law::has_history) { // the pass may have re-capped sliding springs: undo
       history_.load(h, max_id);
       history_.restore(pairs_, p_.id);
