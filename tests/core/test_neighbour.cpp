@@ -74,6 +74,24 @@ std::vector<vec3> gaussian_velocities(std::mt19937_64& g, std::size_t n, double 
   return v;
 }
 
+/// One step of the moving test systems: s += dt H^-1 v (wrapped), then the cell sheared by
+/// h_xy += shear h_yy (none for shear = 0). Returns the largest reduced step |ds|.
+double advance(gdem::particles<double>& p, gdem::triclinic_cell<double>& cell,
+               const std::vector<vec3>& v, double dt, double shear) {
+  double ds_max = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const vec3 ds = dt * (cell.h_inv() * v[i]);
+    ds_max = std::max(ds_max, ds.norm());
+    p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + ds);
+  }
+  if (shear != 0) {
+    mat3 h = cell.h();
+    h(0, 1) += shear * h(1, 1);
+    cell.set_h(h);
+  }
+  return ds_max;
+}
+
 /// Update `list` (kept by the caller: a strategy writes it only when it rebuilds) and return its
 /// pairs closer than the cutoff as id pairs, after checking it is a half list (each pair once,
 /// i != j) whose pairs lie within cutoff + skin when just built.
@@ -331,11 +349,7 @@ TEST_CASE(
     checked += reference.size();
     inner_sum += list.size();
     outer_sum += nl.outer_pairs().size();
-    for (std::size_t i = 0; i < p.size(); ++i)
-      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
-    mat3 h = cell.h();
-    h(0, 1) += 0.002 * h(1, 1); // simple shear, below the flip threshold over the run
-    cell.set_h(h);
+    advance(p, cell, v, dt, 0.002); // simple shear, below the flip threshold over the run
   }
   INFO("touching pairs checked ", checked, ", inner refilters ", nl.inner_rebuild_count(),
        ", outer builds ", nl.rebuild_count());
@@ -378,15 +392,7 @@ TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only sk
     steps_with_rebuild += ra ? 1 : 0;
     if (ra)
       CHECK(la == lb);
-    ds_max = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      const vec3 ds = dt * (cell.h_inv() * v[i]);
-      ds_max = std::max(ds_max, ds.norm());
-      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + ds);
-    }
-    mat3 h = cell.h();
-    h(0, 1) += 0.001 * h(1, 1);
-    cell.set_h(h);
+    ds_max = advance(p, cell, v, dt, 0.001);
   }
   CHECK(with.rebuild_count() == without.rebuild_count());
   CHECK(steps_with_rebuild > 3);
@@ -448,11 +454,7 @@ TEST_CASE_TEMPLATE("threads build the same lists", S, gdem::linked_cells<double>
       }
     }
     builds = one.rebuild_count();
-    for (std::size_t i = 0; i < p.size(); ++i)
-      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
-    mat3 h = cell.h();
-    h(0, 1) += 0.01 * h(1, 1);
-    cell.set_h(h);
+    advance(p, cell, v, dt, 0.01);
   }
   CHECK(builds >= 3); // several builds, not only the first (linked_cells: every update)
   CHECK(one.rebuild_count() == two.rebuild_count());
@@ -502,8 +504,7 @@ TEST_CASE("nested Verlet list: refiltered pairs keep their slots; threads give t
       }
       previous = l1;
     }
-    for (std::size_t i = 0; i < p.size(); ++i)
-      p.s[i] = gdem::triclinic_cell<double>::wrap(p.s[i] + dt * (cell.h_inv() * v[i]));
+    advance(p, cell, v, dt, 0.0);
   }
   INFO("refilters checked ", refilters_checked, ", kept ", kept, ", new ", fresh, ", outer pairs ",
        one.outer_pairs().size());
