@@ -345,6 +345,10 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
     std::printf("threads: force pass in %zu parts taken as threads come free; %.2f%% of the "
                 "loop's thread time waited for the slowest thread in the force loop\n",
                 sim.force_parts(), 100.0 * tm.force_wait / (loop * double(o.threads)));
+    if (tm.parted_contacts > 0)
+      std::printf("threads: %.1f%% of the contacts' second-particle forces deferred to another "
+                  "part's bucket (the rest written directly)\n",
+                  100.0 * double(tm.deferred_contacts) / double(tm.parted_contacts));
     const auto& blocks = sim.force_blocks();
     if (blocks.size() > 1) {
       std::printf("threads: parts owned per thread at the end:");

@@ -14,6 +14,8 @@
 
 #include <doctest/doctest.h>
 
+#include <random>
+
 #if defined(_OPENMP)
 #include <omp.h>
 #endif
@@ -94,6 +96,88 @@ TEST_CASE("threads: the result depends on the force parts, not on the thread cou
   CHECK(a.stress() == b.stress());
   CHECK(a.stress() == c.stress());
   CHECK(dmax <= 1e-9 * fscale); // and the serial sums up to round-off
+}
+
+namespace {
+
+/// A slab: a dense packing tiled k x k in x and y, one copy thick in z (each copy with its own
+/// random velocities). Spatially sorted, its force parts (625 particles) are thinner than a layer
+/// of bins, so particles near a part's bottom take forces from two or more lower parts.
+auto slab(unsigned threads, std::size_t k = 5) {
+  auto [base, c0] = gdem_test::dense_packing({.n = 150, .phi = 0.6, .seed = 5});
+  gdem::particles<double> p;
+  std::mt19937_64 g(17);
+  std::normal_distribution<double> gauss(0.0, 0.01);
+  for (std::size_t ix = 0; ix < k; ++ix)
+    for (std::size_t iy = 0; iy < k; ++iy)
+      for (std::size_t i = 0; i < base.size(); ++i) {
+        const gdem::vec3<double> s((base.s[i][0] + double(ix)) / double(k),
+                                   (base.s[i][1] + double(iy)) / double(k), base.s[i][2]);
+        p.add_with_mass(s, 2 * base.radius[i], base.mass[i],
+                        gdem::vec3<double>(gauss(g), gauss(g), gauss(g)),
+                        gdem::vec3<double>(gauss(g), gauss(g), gauss(g)));
+      }
+  gdem::mat3<double> h = c0.h();
+  h(0, 0) *= double(k);
+  h(1, 1) *= double(k);
+  const auto cal = gdem::calibrate_hooke<double>(0.3);
+  gdem::step_options<double> o;
+  o.dt = cal.dt;
+  o.threads = threads;
+  o.sort_every = 1;
+  return gdem::simulation(std::move(p), gdem::triclinic_cell<double>(h),
+                          gdem::hooke<double>(gdem::to_hooke_params(cal)),
+                          gdem::constant_volume<double>(0.01), gdem::verlet_list<double>(0.2), o);
+}
+
+} // namespace
+
+TEST_CASE("threads: forces from several lower parts are summed in one order for any team") {
+  // 3750 particles in 6 parts: with 2 threads (blocks of 3) most cross-part forces are written
+  // directly, with 6 every one is deferred, and a team of one writes all of them directly. The
+  // sums must agree bitwise, which fails if the deferred forces are not added in the canonical
+  // (descending source part) order behind the direct ones.
+  auto a = slab(2), b = slab(3), c = slab(6), s = slab(1);
+  for (int k = 0; k < 20; ++k) {
+    a.step();
+    b.step();
+    c.step();
+    s.step();
+  }
+  CHECK(a.force_parts() == 6);
+  CHECK(c.force_parts() == 6);
+  gdem::particles<double>::vec_array f1, v1;
+  gdem::mat3<double> stress1 = gdem::mat3<double>::Zero();
+#if defined(_OPENMP)
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+#endif
+  {
+    auto one = slab(2); // a team of one runs all 6 parts itself
+    for (int k = 0; k < 20; ++k)
+      one.step();
+    f1 = one.state().f;
+    v1 = one.state().v;
+    stress1 = one.stress();
+  }
+#if defined(_OPENMP)
+  omp_set_max_active_levels(levels);
+#endif
+  bool same = f1.size() == a.state().size();
+  double dmax = 0, fscale = 0;
+  for (std::size_t i = 0; same && i < a.state().size(); ++i) {
+    same = a.state().f[i] == b.state().f[i] && a.state().f[i] == c.state().f[i] &&
+           a.state().f[i] == f1[i] && a.state().v[i] == b.state().v[i] &&
+           a.state().v[i] == c.state().v[i] && a.state().v[i] == v1[i];
+    dmax = std::max(dmax, (a.state().f[i] - s.state().f[i]).norm());
+    fscale = std::max(fscale, s.state().f[i].norm());
+  }
+  CHECK(same);
+  CHECK(a.stress() == c.stress());
+  CHECK(a.stress() == stress1);
+  CHECK(dmax <= 1e-9 * fscale);
 }
 
 TEST_CASE("threads: a copied, assigned or moved simulation steps as the original") {

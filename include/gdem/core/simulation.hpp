@@ -81,6 +81,9 @@ struct step_timings {
   /// Threads: the force loop's summed time of each thread minus the slowest thread's, i.e. the
   /// time threads waited at its barrier (0 for one thread; part of `forces`).
   double force_wait = 0;
+  /// Threads: contacts evaluated by the parted force pass, and those of them whose force on the
+  /// second particle went to a deferred bucket instead of being written directly.
+  std::uint64_t parted_contacts = 0, deferred_contacts = 0;
 };
 
 namespace detail {
@@ -757,14 +760,30 @@ private:
     // Each bucket can take every listed pair from its source part to its destination (a bound on
     // the touching ones), so the force passes never grow them: a bucket grows here, with room to
     // spare, only when a new list has more such pairs than its capacity.
+    // last_source_[c]: the lowest part with a listed pair into c (c itself if none).
     defer_bound_.assign(parts * parts, 0);
+    last_source_.resize(parts);
+    for (std::size_t c = 0; c < parts; ++c)
+      last_source_[c] = static_cast<std::uint32_t>(c);
     for (const index_pair& pr : pairs_) {
-      const std::size_t a = chunk_of_[pr.i], b = chunk_of_[pr.j];
+      const std::uint32_t a = chunk_of_[pr.i], b = chunk_of_[pr.j];
       defer_bound_[a * parts + b] += a != b ? 1 : 0;
+      last_source_[b] = std::min(last_source_[b], a); // (early kicks need ordered rows)
     }
     for (std::size_t q = 0; q < parts * parts; ++q)
       if (defer_[q].capacity() < defer_bound_[q])
         defer_[q].reserve(defer_bound_[q] + defer_bound_[q] / 4);
+    // The parts whose last source is a: kick_parts_[kick_start_[a] .. kick_start_[a + 1]).
+    kick_start_.assign(parts + 1, 0);
+    for (std::size_t c = 0; c < parts; ++c)
+      ++kick_start_[last_source_[c] + 1];
+    for (std::size_t a = 0; a < parts; ++a)
+      kick_start_[a + 1] += kick_start_[a];
+    kick_parts_.resize(parts);
+    fill_parts_.assign(kick_start_.begin(), kick_start_.end() - 1);
+    for (std::size_t c = 0; c < parts; ++c)
+      kick_parts_[fill_parts_[last_source_[c]]++] = static_cast<std::uint32_t>(c);
+    kicked_.assign(parts, 0);
     claims_.resize(parts);
     // own_ is kept across re-plans: any contiguous blocks of the same part count are valid
     // (block_begin and adapt_blocks start from equal blocks when the count changes).
@@ -778,43 +797,65 @@ private:
     return parts * t / team;
   }
 
-  /// Thread t of a team of `team` runs body(c) for parts c: first its own parts, the t-th of
-  /// team contiguous blocks (block_begin) in ascending order (the same particles each pass and
-  /// step, so they stay in that core's cache), then, when done, the parts others have not yet
-  /// claimed, from the ends of their blocks (a slower core takes fewer). Every part runs once
-  /// per `epoch`, which must be new for each call within a parallel region and the same for all
-  /// threads. Returns the number of parts this thread ran.
+  /// Thread t of a team of `team` runs body(c, own) for parts c: first its own parts (own =
+  /// true), the t-th of team contiguous blocks (block_begin), in ascending order, or descending
+  /// with `own_descending` (the same particles each pass and step, so they stay in that core's
+  /// cache); then, when done, the parts others have not yet claimed (own = false), from the far
+  /// ends of their blocks (a slower core takes fewer). Every part runs once per `epoch`, which
+  /// must be new for each call within a parallel region and the same for all threads. Returns the
+  /// number of parts this thread ran. With `own_descending`, the parts an owner runs are always
+  /// the top of its block and those taken from it the bottom (an owner claims downwards and
+  /// others upwards, each only past parts already claimed), which parted_forces relies on.
   template <class Body>
-  std::size_t share_parts(std::size_t t, std::size_t team, std::uint64_t epoch, Body&& body) {
+  std::size_t share_parts(std::size_t t, std::size_t team, std::uint64_t epoch, Body&& body,
+                          bool own_descending = false) {
     const auto claim = [&](std::size_t c) {
       std::uint64_t seen = claims_[c].load(std::memory_order_relaxed);
       return seen != epoch &&
              claims_[c].compare_exchange_strong(seen, epoch, std::memory_order_acq_rel);
     };
-    std::size_t ran = 0;
-    for (std::size_t c = block_begin(t, team), end = block_begin(t + 1, team); c < end; ++c)
-      if (claim(c)) {
+    const auto run = [&](std::size_t c, bool own) {
+      if constexpr (std::is_invocable_v<Body&, std::size_t, bool>)
+        body(c, own);
+      else
         body(c);
+    };
+    std::size_t ran = 0;
+    const std::size_t b0 = block_begin(t, team), b1 = block_begin(t + 1, team);
+    for (std::size_t q = 0; q < b1 - b0; ++q) {
+      const std::size_t c = own_descending ? b1 - 1 - q : b0 + q;
+      if (claim(c)) {
+        run(c, true);
         ++ran;
       }
+    }
     for (std::size_t o = 1; o < team; ++o) {
-      const std::size_t u = (t + o) % team, first = block_begin(u, team);
-      for (std::size_t c = block_begin(u + 1, team); c-- > first;)
+      const std::size_t u = (t + o) % team, first = block_begin(u, team),
+                        end = block_begin(u + 1, team);
+      for (std::size_t q = 0; q < end - first; ++q) {
+        const std::size_t c = own_descending ? first + q : end - 1 - q;
         if (claim(c)) {
-          body(c);
+          run(c, false);
           ++ran;
         }
+      }
     }
     return ran;
   }
 
   /// The threaded force pass (deterministic: the result depends on the parts of plan_parts
   /// only, not on which thread takes which part, nor on the thread count once P is fixed).
-  /// Part c's rows are evaluated with forces on its own particles written directly and those on
-  /// other parts' particles deferred to defer_[c * P + b]; after a barrier, each part b adds the
-  /// deferred forces in the order of their source parts a = 0, 1, ..., and its particles then
-  /// get the end-of-step kick while in cache. Both loops hand parts to threads as they come free
-  /// (share_parts), and pair sums are added in part order.
+  /// With every list pair stored as i < j (rows_ordered_), the forces on part c come from its
+  /// own rows and from lower parts (its sources), and each force is summed in one canonical
+  /// order: c's own rows in row order, then the sources in descending part order. An owner runs
+  /// its block downwards (share_parts), so a part it runs writes directly into the parts above it
+  /// in the block (already done, in that order); the pairs into other blocks, and all of a part
+  /// taken from another thread's block (those are below every part its owner runs), go to
+  /// defer_[a * P + b]. After a barrier, each part b adds its deferred forces in descending order
+  /// of their source parts a, all below its direct sources, and gets the end-of-step kick. A part
+  /// whose lowest source (last_source_) its owner has just run is complete then and is kicked at
+  /// once, while in cache. Without ordered rows every pair outside its own part is deferred.
+  /// Pair sums are added in part order.
   bool parted_forces(int nt, bool zeroed, T history_dt, const kick_coefficients* kick) {
     const std::size_t parts = chunk_.size() - 1;
     const std::uint64_t e0 = (claim_epoch_ += 2) - 1;
@@ -825,6 +866,7 @@ private:
     std::size_t team_size = 1;
     vec3<T>* f = p_.f.data();
     vec3<T>* tq = p_.torque.data();
+    const bool ordered = rows_ordered_;
 #if defined(_OPENMP)
 #pragma omp parallel num_threads(nt)
 #endif
@@ -843,28 +885,46 @@ private:
         team_size = team;
       auto& scratch = buffers_[t].contacts;
       double busy = 0;
-      ran_[t] = share_parts(t, team, e0, [&](std::size_t a) {
-        const auto t_start =
-            timing_ ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
-        const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
-        if (!zeroed)
-          for (std::size_t i = i0; i < i1; ++i) {
-            f[i].setZero();
-            tq[i].setZero();
-          }
-        for (std::size_t b = 0; b < parts; ++b)
-          defer_[a * parts + b].clear();
-        accumulate(i0, i1, f, tq, false, history_dt, chunk_tot_[a], scratch, i0, i1,
-                   &defer_[a * parts]);
-        if (timing_)
-          busy += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-      });
+      // Parts above the block's first owner-run part are finished when a lower one writes into
+      // them; with unordered rows a part writes directly into itself only.
+      const std::size_t block_end = block_begin(t + 1, team);
+      ran_[t] = share_parts(
+          t, team, e0,
+          [&](std::size_t a, bool own) {
+            const auto t_start = timing_ ? std::chrono::steady_clock::now()
+                                         : std::chrono::steady_clock::time_point{};
+            const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
+            if (!zeroed)
+              for (std::size_t i = i0; i < i1; ++i) {
+                f[i].setZero();
+                tq[i].setZero();
+              }
+            for (std::size_t b = 0; b < parts; ++b)
+              defer_[a * parts + b].clear();
+            const std::size_t top = own && ordered ? block_end : a + 1;
+            accumulate(i0, i1, f, tq, false, history_dt, chunk_tot_[a], scratch, i0, chunk_[top],
+                       &defer_[a * parts]);
+            if (kick && ordered) // the parts whose last source was a, in [a, top): complete
+              for (std::size_t q = kick_start_[a]; q < kick_start_[a + 1]; ++q) {
+                const std::size_t c = kick_parts_[q];
+                if (c < top) {
+                  end_kick(chunk_[c], chunk_[c + 1], *kick, &kinetic_parts_[6 * c]);
+                  kicked_[c] = e0;
+                }
+              }
+            if (timing_)
+              busy +=
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+          },
+          true);
       busy_[t] = busy;
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
       share_parts(t, team, e0 + 1, [&](std::size_t b) {
-        for (std::size_t a = 0; a < parts; ++a)
+        if (kicked_[b] == e0) // complete in the first phase: nothing was deferred to it
+          return;
+        for (std::size_t a = parts; a-- > 0;)
           for (const deferred_force& d : defer_[a * parts + b]) {
             f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
             tq[d.j] += vec3<T>(d.tx, d.ty, d.tz);
@@ -877,18 +937,21 @@ private:
       ran_.resize(team_size);
       detail::adapt_blocks(own_, share_, ran_, parts);
     }
-    if (timing_) {
-      const double slowest = *std::max_element(busy_.begin(), busy_.end());
-      for (const double x : busy_)
-        if (x >= 0)
-          timings_.force_wait += slowest - x;
-    }
     virial_.setZero();
     contacts_ = force_bearing_ = 0;
     for (const auto& x : chunk_tot_) {
       virial_ += x.virial;
       contacts_ += x.touching;
       force_bearing_ += x.bearing;
+    }
+    if (timing_) {
+      const double slowest = *std::max_element(busy_.begin(), busy_.end());
+      for (const double x : busy_)
+        if (x >= 0)
+          timings_.force_wait += slowest - x;
+      timings_.parted_contacts += contacts_;
+      for (const auto& d : defer_)
+        timings_.deferred_contacts += d.size();
     }
     return kick != nullptr;
   }
@@ -1398,7 +1461,12 @@ private:
   std::vector<std::size_t> chunk_;
   std::vector<std::uint32_t> chunk_of_;
   std::vector<std::vector<deferred_force>> defer_;
-  std::vector<std::size_t> defer_bound_; ///< per bucket: listed pairs between its two parts
+  std::vector<std::size_t> defer_bound_;   ///< per bucket: listed pairs between its two parts
+  std::vector<std::uint32_t> last_source_; ///< per part: the lowest part with a pair into it
+  std::vector<std::size_t> kick_start_;    ///< per part a: kick_parts_ range of last source a
+  std::vector<std::uint32_t> kick_parts_;
+  std::vector<std::size_t> fill_parts_;
+  std::vector<std::uint64_t> kicked_; ///< per part: the epoch it was kicked in the first phase
   std::vector<pair_totals> chunk_tot_;
   /// Per part: the epoch it was last claimed in (share_parts). A copy starts unclaimed.
   class part_claims {
