@@ -138,6 +138,8 @@ TEST_CASE("threads: forces from several lower parts are summed in one order for 
   // sums must agree bitwise, which fails if the deferred forces are not added in the canonical
   // (descending source part) order behind the direct ones.
   auto a = slab(2), b = slab(3), c = slab(6), s = slab(1);
+  a.enable_timings(true);
+  c.enable_timings(true);
   for (int k = 0; k < 20; ++k) {
     a.step();
     b.step();
@@ -145,7 +147,15 @@ TEST_CASE("threads: forces from several lower parts are summed in one order for 
     s.step();
   }
   CHECK(a.force_parts() == 6);
+  CHECK(b.force_parts() == 6);
   CHECK(c.force_parts() == 6);
+#if defined(_OPENMP)
+  // Two threads mix direct and deferred forces; six (one part each) defer every cross-part one.
+  const auto& ta = a.timings();
+  CHECK(ta.deferred_contacts > 0);
+  CHECK(ta.deferred_contacts < c.timings().deferred_contacts);
+  CHECK(ta.parted_contacts == c.timings().parted_contacts);
+#endif
   gdem::particles<double>::vec_array f1, v1;
   gdem::mat3<double> stress1 = gdem::mat3<double>::Zero();
 #if defined(_OPENMP)

@@ -804,13 +804,16 @@ private:
   /// ends of their blocks (a slower core takes fewer). Every part runs once per `epoch`, which
   /// must be new for each call within a parallel region and the same for all threads. Returns the
   /// number of parts this thread ran. With `own_descending`, the parts an owner runs are always
-  /// the top of its block and those taken from it the bottom (an owner claims downwards and
-  /// others upwards, each only past parts already claimed), which parted_forces relies on.
+  /// the top of its block and those taken from it the bottom, which parted_forces relies on: an
+  /// owner claims downwards and others upwards, so a part taken above one the owner ran would
+  /// have been tried by its taker after the owner's, and by the owner before it.
   template <class Body>
   std::size_t share_parts(std::size_t t, std::size_t team, std::uint64_t epoch, Body&& body,
                           bool own_descending = false) {
     const auto claim = [&](std::size_t c) {
-      std::uint64_t seen = claims_[c].load(std::memory_order_relaxed);
+      // Acquire: an owner that finds a part taken must see everything its taker did before
+      // (the ordering of owner-run and taken parts below depends on it).
+      std::uint64_t seen = claims_[c].load(std::memory_order_acquire);
       return seen != epoch &&
              claims_[c].compare_exchange_strong(seen, epoch, std::memory_order_acq_rel);
     };
@@ -1303,6 +1306,8 @@ private:
         }
         if (j >= own0 && j < own1) [[likely]] {
           T* fj = f[j].data();
+          // (fj -= fx here and fj += (-fx) from a bucket are bitwise the same, so the direct and
+          // the deferred route give one result; this needs no FMA contraction of the scatter.)
           fj[0] -= fx;
           fj[1] -= fy;
           fj[2] -= fz;
