@@ -14,6 +14,7 @@
 
 #include <doctest/doctest.h>
 
+#include <chrono>
 #include <random>
 
 #if defined(_OPENMP)
@@ -103,7 +104,8 @@ namespace {
 /// A slab: a dense packing tiled k x k in x and y, one copy thick in z (each copy with its own
 /// random velocities). Spatially sorted, its force parts (625 particles) are thinner than a layer
 /// of bins, so particles near a part's bottom take forces from two or more lower parts.
-auto slab(unsigned threads, std::size_t k = 5) {
+template <class Law>
+auto slab_with(unsigned threads, const Law& law, std::size_t k = 5) {
   auto [base, c0] = gdem_test::dense_packing({.n = 150, .phi = 0.6, .seed = 5});
   gdem::particles<double> p;
   std::mt19937_64 g(17);
@@ -125,9 +127,13 @@ auto slab(unsigned threads, std::size_t k = 5) {
   o.dt = cal.dt;
   o.threads = threads;
   o.sort_every = 1;
-  return gdem::simulation(std::move(p), gdem::triclinic_cell<double>(h),
-                          gdem::hooke<double>(gdem::to_hooke_params(cal)),
+  return gdem::simulation(std::move(p), gdem::triclinic_cell<double>(h), law,
                           gdem::constant_volume<double>(0.01), gdem::verlet_list<double>(0.2), o);
+}
+
+auto slab(unsigned threads) {
+  return slab_with(threads,
+                   gdem::hooke<double>(gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.3))));
 }
 
 } // namespace
@@ -391,4 +397,60 @@ TEST_CASE("nested Verlet list: the physics of the plain Verlet list") {
   }
   CHECK(dv <= 1e-8 * vscale);
   CHECK((a.stress() - b.stress()).norm() <= 1e-8 * a.stress().norm());
+}
+
+namespace {
+
+/// Hooke's law one contact at a time, slowed down on thread 1 of a team: the other thread then
+/// finishes its block first and takes parts from the bottom of thread 1's.
+struct slow_on_thread_1 : per_contact<gdem::hooke<double>> {
+  using per_contact<gdem::hooke<double>>::per_contact;
+  gdem::contact_result<double> evaluate(const gdem::contact_geometry<double>& g,
+                                        gdem::vec3<double>& u, double dt) const {
+#if defined(_OPENMP)
+    if (omp_get_thread_num() == 1) {
+      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(2);
+      while (std::chrono::steady_clock::now() < until) {
+      }
+    }
+#endif
+    return gdem::hooke<double>::evaluate(g, u, dt);
+  }
+};
+
+} // namespace
+
+TEST_CASE("threads: parts taken from a slow thread's block give the same sums") {
+  // A taken part writes only into itself and defers the rest; the owner's direct writes must
+  // then still come in the canonical order. Thread 1 is slowed down, so thread 0 takes parts
+  // from its block (and the blocks move towards thread 0); the result must equal, bitwise, that
+  // of a team of one, which writes everything directly and takes nothing.
+  const slow_on_thread_1 law(gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.3)));
+  auto a = slab_with(2, law);
+  for (int k = 0; k < 20; ++k)
+    a.step();
+  gdem::particles<double>::vec_array f1, v1;
+#if defined(_OPENMP)
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+#endif
+  {
+    auto one = slab_with(2, law);
+    for (int k = 0; k < 20; ++k)
+      one.step();
+    f1 = one.state().f;
+    v1 = one.state().v;
+  }
+#if defined(_OPENMP)
+  omp_set_max_active_levels(levels);
+  // Thread 0 ran more than its first half of the 6 parts, so it took some of thread 1's.
+  REQUIRE(a.force_blocks().size() == 3);
+  CHECK(a.force_blocks()[1] > 3);
+#endif
+  bool same = f1.size() == a.state().size();
+  for (std::size_t i = 0; same && i < f1.size(); ++i)
+    same = a.state().f[i] == f1[i] && a.state().v[i] == v1[i];
+  CHECK(same);
 }
