@@ -104,8 +104,8 @@ namespace {
 /// A slab: a dense packing tiled k x k in x and y, one copy thick in z (each copy with its own
 /// random velocities). Spatially sorted, its force parts (625 particles) are thinner than a layer
 /// of bins, so particles near a part's bottom take forces from two or more lower parts.
-template <class Law>
-auto slab_with(unsigned threads, const Law& law, std::size_t k = 5) {
+template <class Law, class Nb = gdem::verlet_list<double>>
+auto slab_with(unsigned threads, const Law& law, Nb nb = Nb(0.2), std::size_t k = 5) {
   auto [base, c0] = gdem_test::dense_packing({.n = 150, .phi = 0.6, .seed = 5});
   gdem::particles<double> p;
   std::mt19937_64 g(17);
@@ -128,7 +128,7 @@ auto slab_with(unsigned threads, const Law& law, std::size_t k = 5) {
   o.threads = threads;
   o.sort_every = 1;
   return gdem::simulation(std::move(p), gdem::triclinic_cell<double>(h), law,
-                          gdem::constant_volume<double>(0.01), gdem::verlet_list<double>(0.2), o);
+                          gdem::constant_volume<double>(0.01), std::move(nb), o);
 }
 
 auto slab(unsigned threads) {
@@ -453,4 +453,75 @@ TEST_CASE("threads: parts taken from a slow thread's block give the same sums") 
   for (std::size_t i = 0; same && i < f1.size(); ++i)
     same = a.state().f[i] == f1[i] && a.state().v[i] == v1[i];
   CHECK(same);
+}
+
+namespace {
+
+/// The Verlet list with every pair whose indices have an odd sum stored the other way round
+/// (j < i in row i): the force pass cannot then rely on forces coming from lower parts only.
+struct unordered_verlet_list : gdem::verlet_list<double> {
+  using gdem::verlet_list<double>::verlet_list;
+  bool update(const gdem::particles<double>& p, const gdem::triclinic_cell<double>& c,
+              double cutoff, bool force, gdem::pair_vector& out) {
+    const bool rebuilt = gdem::verlet_list<double>::update(p, c, cutoff, force, out);
+    if (rebuilt)
+      for (auto& pr : out)
+        if ((pr.i + pr.j) % 2 == 1)
+          std::swap(pr.i, pr.j);
+    return rebuilt;
+  }
+};
+
+} // namespace
+
+TEST_CASE("threads: a list with pairs both ways round gives the same sums for any team") {
+  const gdem::hooke<double> law(gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.3)));
+  const unordered_verlet_list nb(0.2);
+  auto a = slab_with(2, law, nb), b = slab_with(3, law, nb), c = slab_with(6, law, nb),
+       s = slab_with(1, law, nb);
+  auto o = slab_with(2, law); // the ordered list
+  for (int k = 0; k < 20; ++k) {
+    a.step();
+    b.step();
+    c.step();
+    s.step();
+    o.step();
+  }
+  REQUIRE(a.force_parts() == 6);
+  std::size_t reversed = 0;
+  for (const auto& pr : a.pairs())
+    reversed += pr.j < pr.i ? 1 : 0;
+  CHECK(reversed > a.pairs().size() / 4);
+  gdem::particles<double>::vec_array f1, v1;
+#if defined(_OPENMP)
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+#endif
+  {
+    auto one = slab_with(2, law, nb);
+    for (int k = 0; k < 20; ++k)
+      one.step();
+    f1 = one.state().f;
+    v1 = one.state().v;
+  }
+#if defined(_OPENMP)
+  omp_set_max_active_levels(levels);
+#endif
+  bool same = f1.size() == a.state().size();
+  double dmax = 0, fscale = 0;
+  for (std::size_t i = 0; same && i < f1.size(); ++i) {
+    same = a.state().f[i] == b.state().f[i] && a.state().f[i] == c.state().f[i] &&
+           a.state().f[i] == f1[i] && a.state().v[i] == b.state().v[i] &&
+           a.state().v[i] == c.state().v[i] && a.state().v[i] == v1[i];
+    // The serial and the ordered runs: the same up to round-off.
+    for (const gdem::particles<double>* x : {&s.state(), &o.state()}) {
+      dmax = std::max(dmax, (a.state().f[i] - x->f[i]).norm());
+      fscale = std::max(fscale, x->f[i].norm());
+    }
+  }
+  CHECK(same);
+  CHECK(a.stress() == c.stress());
+  CHECK(dmax <= 1e-9 * fscale);
 }
