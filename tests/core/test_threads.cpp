@@ -23,6 +23,43 @@
 
 namespace {
 
+/// The state a simulation reaches in `steps` steps.
+struct run_result {
+  gdem::particles<double>::vec_array s, v, f;
+  gdem::mat3<double> stress = gdem::mat3<double>::Zero();
+};
+
+/// make() constructed and stepped where the OpenMP runtime grants one thread (inside an active
+/// parallel region, nesting off): a simulation configured for more threads runs every force part
+/// on that one thread.
+template <class Make>
+run_result in_team_of_one(Make&& make, int steps) {
+  run_result r;
+#if defined(_OPENMP)
+  const int levels = omp_get_max_active_levels();
+  omp_set_max_active_levels(1); // a parallel region inside an active one gets one thread
+#pragma omp parallel num_threads(2)
+#pragma omp single
+#endif
+  {
+    auto sim = make();
+    for (int k = 0; k < steps; ++k)
+      sim.step();
+    r = {sim.state().s, sim.state().v, sim.state().f, sim.stress()};
+  }
+#if defined(_OPENMP)
+  omp_set_max_active_levels(levels);
+#endif
+  return r;
+}
+
+/// Step every simulation `steps` times.
+template <class... Sim>
+void step_all(int steps, Sim&... sims) {
+  for (int k = 0; k < steps; ++k)
+    (sims.step(), ...);
+}
+
 auto sheared(unsigned threads, std::size_t sort_every, std::size_t n = 1500) {
   auto [p, c] = gdem_test::dense_packing({.n = n, .phi = 0.6, .seed = 3, .v = 0.01, .w = 0.01});
   const auto cal = gdem::calibrate_hooke<double>(0.3);
@@ -146,12 +183,7 @@ TEST_CASE("threads: forces from several lower parts are summed in one order for 
   auto a = slab(2), b = slab(3), c = slab(6), s = slab(1);
   a.enable_timings(true);
   c.enable_timings(true);
-  for (int k = 0; k < 20; ++k) {
-    a.step();
-    b.step();
-    c.step();
-    s.step();
-  }
+  step_all(20, a, b, c, s);
   CHECK(a.force_parts() == 6);
   CHECK(b.force_parts() == 6);
   CHECK(c.force_parts() == 6);
@@ -162,25 +194,10 @@ TEST_CASE("threads: forces from several lower parts are summed in one order for 
   CHECK(ta.deferred_contacts < c.timings().deferred_contacts);
   CHECK(ta.parted_contacts == c.timings().parted_contacts);
 #endif
-  gdem::particles<double>::vec_array f1, v1;
-  gdem::mat3<double> stress1 = gdem::mat3<double>::Zero();
-#if defined(_OPENMP)
-  const int levels = omp_get_max_active_levels();
-  omp_set_max_active_levels(1);
-#pragma omp parallel num_threads(2)
-#pragma omp single
-#endif
-  {
-    auto one = slab(2); // a team of one runs all 6 parts itself
-    for (int k = 0; k < 20; ++k)
-      one.step();
-    f1 = one.state().f;
-    v1 = one.state().v;
-    stress1 = one.stress();
-  }
-#if defined(_OPENMP)
-  omp_set_max_active_levels(levels);
-#endif
+  const run_result one = in_team_of_one([] { return slab(2); }, 20); // all 6 parts on one thread
+  const auto& f1 = one.f;
+  const auto& v1 = one.v;
+  const auto& stress1 = one.stress;
   bool same = f1.size() == a.state().size();
   double dmax = 0, fscale = 0;
   for (std::size_t i = 0; same && i < a.state().size(); ++i) {
@@ -231,31 +248,13 @@ TEST_CASE("threads: a smaller team than requested gives the full team's result")
   auto s = sheared(2, 0);
   for (int k = 0; k < 20; ++k)
     s.step();
-  gdem::particles<double>::vec_array f, v, x;
-  gdem::mat3<double> stress = gdem::mat3<double>::Zero();
-#if defined(_OPENMP)
-  const int levels = omp_get_max_active_levels();
-  omp_set_max_active_levels(1); // a parallel region inside an active one gets one thread
-#pragma omp parallel num_threads(2)
-#pragma omp single
-#endif
-  {
-    auto a = sheared(2, 0); // constructed and stepped where only one thread is available
-    for (int k = 0; k < 20; ++k)
-      a.step();
-    f = a.state().f;
-    v = a.state().v;
-    x = a.state().s;
-    stress = a.stress();
-  }
-#if defined(_OPENMP)
-  omp_set_max_active_levels(levels);
-#endif
-  bool same = f.size() == s.state().size();
-  for (std::size_t i = 0; same && i < f.size(); ++i)
-    same = f[i] == s.state().f[i] && v[i] == s.state().v[i] && x[i] == s.state().s[i];
+  // Constructed and stepped where only one thread is available.
+  const run_result a = in_team_of_one([] { return sheared(2, 0); }, 20);
+  bool same = a.f.size() == s.state().size();
+  for (std::size_t i = 0; same && i < a.f.size(); ++i)
+    same = a.f[i] == s.state().f[i] && a.v[i] == s.state().v[i] && a.s[i] == s.state().s[i];
   CHECK(same);
-  CHECK(stress == s.stress());
+  CHECK(a.stress == s.stress());
 }
 
 TEST_CASE("threads: the blocks of parts follow the shares the threads take") {
@@ -427,24 +426,11 @@ TEST_CASE("threads: parts taken from a slow thread's block give the same sums") 
   // of a team of one, which writes everything directly and takes nothing.
   const slow_on_thread_1 law(gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.3)));
   auto a = slab_with(2, law);
-  for (int k = 0; k < 20; ++k)
-    a.step();
-  gdem::particles<double>::vec_array f1, v1;
+  step_all(20, a);
+  const run_result one = in_team_of_one([&] { return slab_with(2, law); }, 20);
+  const auto& f1 = one.f;
+  const auto& v1 = one.v;
 #if defined(_OPENMP)
-  const int levels = omp_get_max_active_levels();
-  omp_set_max_active_levels(1);
-#pragma omp parallel num_threads(2)
-#pragma omp single
-#endif
-  {
-    auto one = slab_with(2, law);
-    for (int k = 0; k < 20; ++k)
-      one.step();
-    f1 = one.state().f;
-    v1 = one.state().v;
-  }
-#if defined(_OPENMP)
-  omp_set_max_active_levels(levels);
   // Thread 0 ran more than its first half of the 6 parts, so it took some of thread 1's.
   REQUIRE(a.force_blocks().size() == 3);
   CHECK(a.force_blocks()[1] > 3);
@@ -480,35 +466,15 @@ TEST_CASE("threads: a list with pairs both ways round gives the same sums for an
   auto a = slab_with(2, law, nb), b = slab_with(3, law, nb), c = slab_with(6, law, nb),
        s = slab_with(1, law, nb);
   auto o = slab_with(2, law); // the ordered list
-  for (int k = 0; k < 20; ++k) {
-    a.step();
-    b.step();
-    c.step();
-    s.step();
-    o.step();
-  }
+  step_all(20, a, b, c, s, o);
   REQUIRE(a.force_parts() == 6);
   std::size_t reversed = 0;
   for (const auto& pr : a.pairs())
     reversed += pr.j < pr.i ? 1 : 0;
   CHECK(reversed > a.pairs().size() / 4);
-  gdem::particles<double>::vec_array f1, v1;
-#if defined(_OPENMP)
-  const int levels = omp_get_max_active_levels();
-  omp_set_max_active_levels(1);
-#pragma omp parallel num_threads(2)
-#pragma omp single
-#endif
-  {
-    auto one = slab_with(2, law, nb);
-    for (int k = 0; k < 20; ++k)
-      one.step();
-    f1 = one.state().f;
-    v1 = one.state().v;
-  }
-#if defined(_OPENMP)
-  omp_set_max_active_levels(levels);
-#endif
+  const run_result one = in_team_of_one([&] { return slab_with(2, law, nb); }, 20);
+  const auto& f1 = one.f;
+  const auto& v1 = one.v;
   bool same = f1.size() == a.state().size();
   double dmax = 0, fscale = 0;
   for (std::size_t i = 0; same && i < f1.size(); ++i) {
