@@ -6,12 +6,9 @@
 #     bash benchmarks/thread_ceiling.sh
 set -euo pipefail
 B=${GDEM_BIN:-build/perf/benchmarks/shear_throughput}
-N=${N:-10000}
-STEPS=${STEPS:-4000}
 ROUNDS=${ROUNDS:-8}
-: "${STATE:?set STATE to a state file for shear_throughput --state (see docs/performance.md)}"
-run() { "$B" --particles "$N" --state "$STATE" --steps "$STEPS" --threads "$1" |
-  sed -n 's/^RESULT.*atom_steps_per_s=\([^ ]*\).*/\1/p'; }
+. "$(dirname "$0")/threads_common.sh"
+run() { rate "$B" "$1"; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 for r in $(seq "$ROUNDS"); do

@@ -8,17 +8,13 @@
 set -euo pipefail
 A=${GDEM_BIN_A:?set GDEM_BIN_A to the reference shear_throughput}
 B=${GDEM_BIN_B:-build/perf/benchmarks/shear_throughput}
-N=${N:-10000}
-STEPS=${STEPS:-4000}
 ROUNDS=${ROUNDS:-12}
-: "${STATE:?set STATE to a state file for shear_throughput --state (see docs/performance.md)}"
-run() { "$1" --particles "$N" --state "$STATE" --steps "$STEPS" --threads "$2" |
-  sed -n 's/^RESULT.*atom_steps_per_s=\([^ ]*\).*/\1/p'; }
+. "$(dirname "$0")/threads_common.sh"
 for r in $(seq "$ROUNDS"); do
-  a1=$(run "$A" 1)
-  a2=$(run "$A" 2)
-  b2=$(run "$B" 2)
-  b1=$(run "$B" 1)
+  a1=$(rate "$A" 1)
+  a2=$(rate "$A" 2)
+  b2=$(rate "$B" 2)
+  b1=$(rate "$B" 1)
   echo "$r $a1 $a2 $b2 $b1"
 done | awk '
   function median(x, n,   i, j, t) {
