@@ -121,15 +121,25 @@ private:
   /// inner_idx_). With threads, each filters a contiguous part of the outer list and the parts are
   /// joined in order (the same list).
   void filter(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, pair_vector& out) {
-    // Appends the outer indices in [k0, k1) of the pairs within reach.
+    // Appends the outer indices in [k0, k1) of the pairs within reach. About half the outer
+    // pairs are kept, unpredictably: every index is written and the count advances by the test
+    // (no branch; 0.78 of the time of push_back behind a branch, docs/performance.md item 18).
     auto keep = [&](std::size_t k0, std::size_t k1, std::vector<std::uint32_t>& o) {
+      const std::size_t base = o.size();
+      o.resize(base + (k1 - k0));
+      std::uint32_t* dst = o.data() + base;
+      const index_pair* src = outer_.data();
+      const vec3<T>* s = p.s.data();
+      const T* rad = p.radius.data();
+      std::size_t kept = 0;
       for (std::size_t k = k0; k < k1; ++k) {
-        const index_pair pr = outer_[k];
-        const T reach = std::min(cutoff, p.radius[pr.i] + p.radius[pr.j]) + inner_skin_;
-        const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(p.s[pr.i], p.s[pr.j]);
-        if (c.to_real_fast(d).squaredNorm() < reach * reach)
-          o.push_back(static_cast<std::uint32_t>(k));
+        const index_pair pr = src[k];
+        const T reach = std::min(cutoff, rad[pr.i] + rad[pr.j]) + inner_skin_;
+        const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(s[pr.i], s[pr.j]);
+        dst[kept] = static_cast<std::uint32_t>(k);
+        kept += c.to_real_fast(d).squaredNorm() < reach * reach ? 1 : 0;
       }
+      o.resize(base + kept);
     };
     const std::size_t m = outer_.size();
     detail::collect_in_order(m >= 16384 ? threads_ : 1u, m, parts_, inner_idx_, keep);
