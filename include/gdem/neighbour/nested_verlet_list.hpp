@@ -121,9 +121,12 @@ private:
   /// inner_idx_). With threads, each filters a contiguous part of the outer list and the parts are
   /// joined in order (the same list).
   void filter(const particles<T>& p, const triclinic_cell<T>& c, T cutoff, pair_vector& out) {
-    // Appends the outer indices in [k0, k1) of the pairs within reach. About half the outer
-    // pairs are kept, unpredictably: every index is written and the count advances by the test
-    // (no branch; 0.78 of the time of push_back behind a branch, docs/performance.md item 18).
+    // Appends the outer indices in [k0, k1) of the pairs within reach. The outer list is grouped
+    // by first index (start_: its rows), so each row's particle is loaded once. About half the
+    // outer pairs are kept, unpredictably: every index is written and the count advances by the
+    // test (no branch). Both: 0.4 of the time of a per-pair loop with push_back behind a branch
+    // (docs/performance.md item 18). The arithmetic is that of min_image_reduced_wrapped and
+    // to_real_fast.
     auto keep = [&](std::size_t k0, std::size_t k1, std::vector<std::uint32_t>& o) {
       const std::size_t base = o.size();
       o.resize(base + (k1 - k0));
@@ -132,12 +135,20 @@ private:
       const vec3<T>* s = p.s.data();
       const T* rad = p.radius.data();
       std::size_t kept = 0;
-      for (std::size_t k = k0; k < k1; ++k) {
-        const index_pair pr = src[k];
-        const T reach = std::min(cutoff, rad[pr.i] + rad[pr.j]) + inner_skin_;
-        const vec3<T> d = triclinic_cell<T>::min_image_reduced_wrapped(s[pr.i], s[pr.j]);
-        dst[kept] = static_cast<std::uint32_t>(k);
-        kept += c.to_real_fast(d).squaredNorm() < reach * reach ? 1 : 0;
+      for (std::size_t k = k0; k < k1;) {
+        const std::uint32_t i = src[k].i;
+        const std::size_t e = std::min(k1, start_[i + 1]);
+        const T sx = s[i][0], sy = s[i][1], sz = s[i][2], ri = rad[i];
+        for (; k < e; ++k) {
+          const std::uint32_t j = src[k].j;
+          T dx = sx - s[j][0], dy = sy - s[j][1], dz = sz - s[j][2];
+          dx -= detail::round_small(dx);
+          dy -= detail::round_small(dy);
+          dz -= detail::round_small(dz);
+          const T reach = std::min(cutoff, ri + rad[j]) + inner_skin_;
+          dst[kept] = static_cast<std::uint32_t>(k);
+          kept += c.to_real_fast(vec3<T>(dx, dy, dz)).squaredNorm() < reach * reach ? 1 : 0;
+        }
       }
       o.resize(base + kept);
     };
