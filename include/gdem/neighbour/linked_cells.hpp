@@ -65,21 +65,20 @@ private:
       const vec3<T>* s = p.s.data();
       for (int q = 0; q < count; ++q) {
         const int b = nbrs[static_cast<std::size_t>(q)];
+        const std::uint32_t b0 = start_[static_cast<std::size_t>(b)];
         const std::uint32_t b1 = start_[static_cast<std::size_t>(b) + 1];
+        // Every candidate of the bin pair is written and the count advances by the test (no
+        // branch; room for all of them, then one shrink). The arithmetic is that of
+        // min_image_reduced_wrapped and to_real_fast, with i's position loaded once
+        // (docs/performance.md item 18).
+        const std::size_t base = out.size();
+        out.resize(base + std::size_t(a1 - a0) * (b1 - b0));
+        index_pair* dst = out.data() + base;
+        std::size_t kept = 0;
         for (std::uint32_t ia = a0; ia < a1; ++ia) {
           const std::uint32_t i = items_[ia];
-          const std::uint32_t jb0 = (b == a) ? ia + 1 : start_[static_cast<std::size_t>(b)];
-          if (jb0 >= b1)
-            continue;
-          // Every candidate is written and the count advances by the test (no branch); the
-          // arithmetic is that of min_image_reduced_wrapped and to_real_fast, with i's
-          // position loaded once (docs/performance.md item 18).
-          const std::size_t base = out.size();
-          out.resize(base + (b1 - jb0));
-          index_pair* dst = out.data() + base;
-          std::size_t kept = 0;
           const T sx = s[i][0], sy = s[i][1], sz = s[i][2];
-          for (std::uint32_t jb = jb0; jb < b1; ++jb) {
+          for (std::uint32_t jb = (b == a) ? ia + 1 : b0; jb < b1; ++jb) {
             const std::uint32_t j = items_[jb];
             T dx = sx - s[j][0], dy = sy - s[j][1], dz = sz - s[j][2];
             dx -= detail::round_small(dx);
@@ -88,8 +87,8 @@ private:
             dst[kept] = index_pair{std::min(i, j), std::max(i, j)};
             kept += c.to_real_fast(vec3<T>(dx, dy, dz)).squaredNorm() < rc2 ? 1 : 0;
           }
-          out.resize(base + kept);
         }
+        out.resize(base + kept);
       }
     }
   }
