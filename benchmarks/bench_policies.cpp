@@ -128,6 +128,13 @@ void bm_build(benchmark::State& state, Neighbour nb) {
   state.SetLabel("items = particles");
 }
 
+/// The outer builds on `threads` OpenMP threads (wall time; the list is the same for every count).
+template <class Neighbour>
+void bm_build_threads(benchmark::State& state, Neighbour nb) {
+  nb.set_threads(static_cast<unsigned>(state.range(1)));
+  bm_build(state, nb);
+}
+
 template <class Neighbour>
 void bm_traverse(benchmark::State& state, Neighbour nb) {
   const auto ck = dense_state(static_cast<std::size_t>(state.range(0)));
@@ -197,6 +204,18 @@ BENCHMARK_CAPTURE(bm_build, verlet_list, gdem::verlet_list<T>(0.2))->Arg(2000)->
 BENCHMARK_CAPTURE(bm_build, nested_verlet_list, gdem::nested_verlet_list<T>(0.2, 0.02))
     ->Arg(2000)
     ->Arg(10000);
+BENCHMARK_CAPTURE(bm_build_threads, verlet_list, gdem::verlet_list<T>(0.2))
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->UseRealTime();
+BENCHMARK_CAPTURE(bm_build_threads, nested_verlet_list, gdem::nested_verlet_list<T>(0.2, 0.02))
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->UseRealTime();
+BENCHMARK_CAPTURE(bm_build_threads, linked_cells, gdem::linked_cells<T>{})
+    ->Args({10000, 1})
+    ->Args({10000, 2})
+    ->UseRealTime();
 BENCHMARK_CAPTURE(bm_build, all_pairs, gdem::all_pairs<T>{})->Arg(2000);
 
 BENCHMARK_CAPTURE(bm_traverse, verlet_list, gdem::verlet_list<T>(0.2))->Arg(2000)->Arg(10000);

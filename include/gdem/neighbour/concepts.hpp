@@ -82,7 +82,14 @@ void collect_in_order(unsigned threads, std::size_t m, std::vector<std::vector<I
     {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
       const auto w = static_cast<std::size_t>(omp_get_num_threads());
-      body(m * t / w, m * (t + 1) / w, parts[t]);
+      // The vectors of `parts` are adjacent: appending to parts[t] in place would write its end
+      // pointer to a cache line the other threads write too (false sharing; it made the threads
+      // no faster than one). Each thread appends to a vector of its own stack and hands the
+      // buffer back.
+      std::vector<Item> mine;
+      mine.swap(parts[t]);
+      body(m * t / w, m * (t + 1) / w, mine);
+      mine.swap(parts[t]);
     }
     for (const auto& part : parts)
       out.insert(out.end(), part.begin(), part.end());
