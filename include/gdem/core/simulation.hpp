@@ -413,6 +413,7 @@ public:
     if constexpr (Law::has_history) { // the pass may have re-capped sliding springs: undo
       history_.load(h, max_id);
       history_.restore(pairs_, p_.id);
+      touched_valid_ = false;
     }
     compute_stress();
     return history_.active_count();
@@ -505,6 +506,7 @@ private:
     const int nt = threads_for(pairs_.size());
     if (nt > 1 && chunk_.empty())
       plan_parts();
+    sync_touched();
     if (kick)
       kinetic_parts_.assign(6 * (nt > 1 ? chunk_.size() - 1 : 1), T(0));
     auto serial = [&] {
@@ -1062,6 +1064,7 @@ private:
         history_.remap(*from);
       else
         history_.restore(pairs_, p_.id);
+      touched_valid_ = false;
       plan_parts();
     }
     force_rebuild_ = false;
@@ -1095,6 +1098,20 @@ private:
     for (std::size_t i = 0; i < n; ++i)
       order[start[key[i]]++] = i;
     reorder(order);
+  }
+
+  /// touched_ from the histories (a nonzero history: touched), after the list or the histories
+  /// changed other than by the force kernel.
+  void sync_touched() {
+    if constexpr (std::same_as<typename Law::history_type, vec3<T>>) {
+      const auto& h = history_.values();
+      if (touched_valid_ && touched_.size() == h.size())
+        return;
+      touched_.resize(h.size());
+      for (std::size_t k = 0; k < h.size(); ++k)
+        touched_[k] = (h[k][0] != T(0)) | (h[k][1] != T(0)) | (h[k][2] != T(0));
+      touched_valid_ = true;
+    }
   }
 
   /// Default of accumulate's `finish`: nothing to do when particles' forces are complete.
@@ -1132,6 +1149,7 @@ private:
     const T h00 = hm(0, 0), h01 = hm(0, 1), h02 = hm(0, 2), h11 = hm(1, 1), h12 = hm(1, 2),
             h22 = hm(2, 2);
     auto* hist = history_.values().data();
+    std::uint8_t* was = touched_.data();
     const vec3<T>* ps = p_.s.data();
     const T* prad = p_.radius.data();
     const vec3<T>* pv = p_.v.data();
@@ -1190,16 +1208,25 @@ private:
         s.d2[m] = d2;
         s.k[m] = static_cast<std::uint32_t>(k);
         const T rsum = prad[pi] + prad[pj];
-        const bool touch = d2 < rsum * rsum;
+        std::uint32_t touch = d2 < rsum * rsum ? 1u : 0u;
+        detail::opaque(touch); // a register value: no branch on the comparison
         if constexpr (Law::has_history) {
-          if constexpr (vec_history)
-            hist[k] *= T(touch); // reset unless touching: exact, and no branch
-          else {
+          if constexpr (vec_history) {
+            // The spring resets when the contact opens (THEORY.md section 2). Only a pair that
+            // touched at its last evaluation can have one (touched_), so the springs of pairs
+            // apart are neither read nor rewritten here; a pair changes state rarely, so this
+            // branch is predictable (one on `touch` itself is not).
+            if (was[k] != touch) [[unlikely]] {
+              was[k] = static_cast<std::uint8_t>(touch);
+              if (touch == 0)
+                hist[k].setZero();
+            }
+          } else {
             s.h[m] = hist[k];
             hist[k] = contact_history<Law>::zero();
           }
         }
-        m += touch ? 1 : 0;
+        m += touch;
       }
       touching += m;
       // 2. Gather.
@@ -1455,6 +1482,10 @@ private:
   std::vector<std::uint32_t> sort_key_, sort_start_, sort_slot_;
   std::vector<std::size_t> sort_order_;
   std::vector<std::uint8_t> sort_seen_;
+  /// Per pair of pairs_: 1 if it touched at its last evaluation. 0 implies a zero history (the
+  /// force kernel keeps this; sync_touched() rebuilds it from the histories after they change).
+  std::vector<std::uint8_t> touched_;
+  bool touched_valid_ = false;
   bool list_in_strategy_order_ = false; ///< pairs_ is the strategy's list, not regrouped here
   bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
   bool rows_ordered_ = false;           ///< every list pair has i < j (a particle's rows come last)

@@ -42,6 +42,18 @@
 #endif
 
 namespace gdem::detail {
+/// Hide x's value from the optimiser (no instruction emitted): what the compiler cannot see it
+/// cannot branch on. A 0/1 flag computed by a comparison then stays a register value (SETcc)
+/// rather than becoming a branch on the comparison itself, which is unpredictable for contacts.
+template <class X>
+GDEM_ALWAYS_INLINE void opaque(X& x) noexcept {
+#if defined(__GNUC__) || defined(__clang__)
+  asm("" : "+r"(x));
+#else
+  (void)x;
+#endif
+}
+
 /// Whether this CPU has PREFETCHW (fetch a cache line for writing: exclusive, so that a later store
 /// need not wait for other cores to drop their copies); read once.
 inline bool has_prefetchw() noexcept {
