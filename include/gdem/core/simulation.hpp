@@ -1179,9 +1179,12 @@ private:
         // while the distances are computed, and the positions of a pair further down the list.
         // (Small systems stay in cache, where the hints only cost instructions.)
         if (prefetch) {
-          const std::uint32_t jn = pr[std::min(k + prefetch_ahead, k_end - 1)].j;
+          const std::size_t kn = std::min(k + prefetch_ahead, k_end - 1);
+          const std::uint32_t jn = pr[kn].j;
           GDEM_PREFETCH(&ps[jn], 0);
           GDEM_PREFETCH(&prad[jn], 0);
+          if constexpr (vec_history) // read by the gather and written by the scatter
+            GDEM_PREFETCH(&hist[kn], 1);
           const std::uint32_t j = pr[k].j;
           GDEM_PREFETCH(&pv[j], 0);
           GDEM_PREFETCH(&pm[j], 0);
