@@ -1125,8 +1125,9 @@ private:
   /// The list is consumed in batches of up to `batch_size` touching pairs, each in four passes:
   ///   1. distances of the next pairs (positions, radii) until the batch is full: a touching
   ///      pair is appended (written unconditionally, kept by advancing the count) with its
-  ///      branch vector, and the histories of the others are reset (multiplied by 0, or copied
-  ///      and reset for non-vector histories) — no data-dependent branch;
+  ///      branch vector — no data-dependent branch; a vector history is zeroed when its pair
+  ///      was touching at its last evaluation and is apart now (touched_: a rare, predictable
+  ///      branch), a non-vector one is copied to the batch and reset;
   ///   2. gather the particles' radii, masses, velocities and spins into the batch (SoA);
   ///   3. geometry and contact law lane by lane: for a lane_contact_law a branch-free loop the
   ///      compiler vectorises across contacts (with -fno-math-errno, which gdem::gdem sets, for
@@ -1392,9 +1393,7 @@ private:
   /// if the list was grouped already (left as it is).
   bool group_pairs() {
     const bool grouped = detail::group_by_first(pairs_, p_.size(), scratch_pairs_, row_, fill_);
-    rows_ordered_ = true;
-    for (const auto& pr : pairs_)
-      rows_ordered_ = rows_ordered_ && pr.i < pr.j;
+    rows_ordered_ = detail::rows_ordered(pairs_);
     return grouped;
   }
 

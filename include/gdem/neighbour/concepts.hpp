@@ -38,10 +38,18 @@ using pair_vector = std::vector<index_pair>;
 namespace detail {
 /// True if the pairs' first indices never decrease.
 [[nodiscard]] inline bool grouped_by_first(const pair_vector& pairs) noexcept {
-  bool grouped = true;
+  unsigned grouped = 1; // one pass without an early exit (the common answer is yes)
   for (std::size_t k = 1; k < pairs.size(); ++k)
-    grouped = grouped && pairs[k - 1].i <= pairs[k].i;
-  return grouped;
+    grouped &= pairs[k - 1].i <= pairs[k].i ? 1u : 0u;
+  return grouped != 0;
+}
+
+/// True if every pair has i < j.
+[[nodiscard]] inline bool rows_ordered(const pair_vector& pairs) noexcept {
+  unsigned ordered = 1;
+  for (const auto& pr : pairs)
+    ordered &= pr.i < pr.j ? 1u : 0u;
+  return ordered != 0;
 }
 
 /// Group `pairs` by first index (n particles) with a stable counting sort through `scratch`
@@ -50,11 +58,16 @@ namespace detail {
 inline bool group_by_first(pair_vector& pairs, std::size_t n, pair_vector& scratch,
                            std::vector<std::size_t>& row, std::vector<std::size_t>& fill) {
   row.assign(n + 1, 0);
-  for (const auto& pr : pairs)
+  unsigned grouped = 1; // counted and checked in one pass
+  std::uint32_t previous = 0;
+  for (const auto& pr : pairs) {
     ++row[pr.i + 1];
+    grouped &= previous <= pr.i ? 1u : 0u;
+    previous = pr.i;
+  }
   for (std::size_t i = 0; i < n; ++i)
     row[i + 1] += row[i];
-  if (grouped_by_first(pairs))
+  if (grouped != 0)
     return true;
   scratch.resize(pairs.size());
   fill.assign(row.begin(), row.end() - 1);
