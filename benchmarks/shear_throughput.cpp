@@ -361,6 +361,9 @@ void measure(gdem::io::checkpoint<T> ck, const options& o, const gdem::hooke_cal
               "ensemble+stress %.2f  untimed %.2f\n",
               pct(tm.forces), pct(tm.neighbour), pct(integ), pct(tm.ensemble),
               pct(loop - tm.total));
+  std::printf("neighbour split (%% of loop): lists %.2f (rebuild tests, builds, refilterings)  "
+              "bookkeeping %.2f (histories, grouping, part plan, sorts)\n",
+              pct(tm.neighbour_lists), pct(tm.neighbour - tm.neighbour_lists));
   std::printf(
       "RESULT N=%zu steps=%llu loop_s=%.6g atom_steps_per_s=%.6e best_segment=%.6e rebuilds=%zu "
       "forces_pct=%.2f neigh_pct=%.2f integ_pct=%.2f ensemble_pct=%.2f Z=%.3f Z_mean=%.3f "

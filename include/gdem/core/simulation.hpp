@@ -75,9 +75,12 @@ void check_time_step(const Law& law, const particles<typename Law::scalar_type>&
 /// Wall time [s] accumulated by parts of the step while timings are enabled (benchmarks only).
 struct step_timings {
   double neighbour = 0; ///< neighbour update, with the history save/restore at rebuilds
-  double forces = 0;    ///< the fused force loop (forces, torques, virial)
-  double ensemble = 0;  ///< cell half-kicks (with their kinetic energy) and the internal stress
-  double total = 0;     ///< whole steps; integration = total - the parts above
+  /// Of `neighbour`: the strategy's own update (rebuild tests, builds, refilterings); the rest
+  /// is the simulation's bookkeeping (histories, grouping, part plan, spatial sorts).
+  double neighbour_lists = 0;
+  double forces = 0;   ///< the fused force loop (forces, torques, virial)
+  double ensemble = 0; ///< cell half-kicks (with their kinetic energy) and the internal stress
+  double total = 0;    ///< whole steps; integration = total - the parts above
   /// Threads: the force loop's summed time of each thread minus the slowest thread's, i.e. the
   /// time threads waited at its barrier (0 for one thread; part of `forces`).
   double force_wait = 0;
@@ -1043,7 +1046,10 @@ private:
       }
     }
     motion_noted_ = false;
-    rebuilt_ = nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_);
+    {
+      const detail::scoped_timer t_lists(timer(&step_timings::neighbour_lists));
+      rebuilt_ = nb_.update(p_, cell_, cutoff_, force_rebuild_, scratch_pairs_);
+    }
     if (rebuilt_) {
       // A strategy that knows where its new pairs were in its previous list (a nested list's
       // refiltering) lets the histories move by slot; otherwise they are matched by particle id.
@@ -1065,6 +1071,7 @@ private:
       else
         history_.restore(pairs_, p_.id);
       touched_valid_ = false;
+      sync_touched();
       plan_parts();
     }
     force_rebuild_ = false;
