@@ -1066,11 +1066,13 @@ private:
       histories_given_ = false;
       pairs_.swap(scratch_pairs_);
       list_in_strategy_order_ = group_pairs();
-      if (by_slot)
+      if (by_slot) {
         history_.remap(*from);
-      else
+        remap_touched(*from); // the flags move with the springs
+      } else {
         history_.restore(pairs_, p_.id);
-      touched_valid_ = false;
+        touched_valid_ = false;
+      }
       sync_touched();
       plan_parts();
     }
@@ -1119,6 +1121,18 @@ private:
         touched_[k] = (h[k][0] != T(0)) | (h[k][1] != T(0)) | (h[k][2] != T(0));
       touched_valid_ = true;
     }
+  }
+
+  /// touched_ for a new list whose pair k was pair from[k] of the previous one (new: from[k] past
+  /// its end), as contact_history::remap moves the springs; invalid flags stay invalid.
+  void remap_touched(const std::vector<std::uint32_t>& from) {
+    if (!touched_valid_)
+      return;
+    const std::size_t old = touched_.size();
+    touched_scratch_.resize(from.size());
+    for (std::size_t k = 0; k < from.size(); ++k)
+      touched_scratch_[k] = from[k] < old ? touched_[from[k]] : std::uint8_t(0);
+    touched_.swap(touched_scratch_);
   }
 
   /// Default of accumulate's `finish`: nothing to do when particles' forces are complete.
@@ -1493,7 +1507,7 @@ private:
   std::vector<std::uint8_t> sort_seen_;
   /// Per pair of pairs_: 1 if it touched at its last evaluation. 0 implies a zero history (the
   /// force kernel keeps this; sync_touched() rebuilds it from the histories after they change).
-  std::vector<std::uint8_t> touched_;
+  std::vector<std::uint8_t> touched_, touched_scratch_;
   bool touched_valid_ = false;
   bool list_in_strategy_order_ = false; ///< pairs_ is the strategy's list, not regrouped here
   bool forces_zeroed_ = false;          ///< f and torque were zeroed by step()'s drift pass
