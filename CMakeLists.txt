@@ -6,6 +6,8 @@ option(GDEM_BUILD_TESTS "Build the doctest unit tests" ${PROJECT_IS_TOP_LEVEL})
 option(GDEM_BUILD_EXAMPLES "Build the examples and the gdem-run driver" ${PROJECT_IS_TOP_LEVEL})
 option(GDEM_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(GDEM_SANITIZE "Build tests and examples with AddressSanitizer + UBSan" OFF)
+option(GDEM_SANITIZE_THREAD
+       "Build tests with ThreadSanitizer (Clang with LLVM's OpenMP runtime and its Archer tool)" OFF)
 option(GDEM_OPENMP "Enable OpenMP threads in the force loop" ON)
 
 include(GNUInstallDirs)
@@ -41,10 +43,35 @@ endif()
 # ---- project-internal build settings (not exported) --------------------------------------------
 add_library(gdem_build_flags INTERFACE)
 target_compile_options(gdem_build_flags INTERFACE -Wall -Wextra -Wpedantic -Werror)
+if(GDEM_SANITIZE AND GDEM_SANITIZE_THREAD)
+  message(FATAL_ERROR "GDEM_SANITIZE and GDEM_SANITIZE_THREAD exclude each other: use two build trees")
+endif()
 if(GDEM_SANITIZE)
   target_compile_options(gdem_build_flags INTERFACE -fsanitize=address,undefined
                                                     -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(gdem_build_flags INTERFACE -fsanitize=address,undefined)
+endif()
+# ThreadSanitizer sees OpenMP's barriers and tasks only through LLVM's OpenMP tool Archer
+# (libarcher), which the runtime loads from OMP_TOOL_LIBRARIES; with GCC's libgomp, which is not
+# instrumented, every barrier would be reported as a race. The tests get the variable from ctest.
+if(GDEM_SANITIZE_THREAD)
+  if(GDEM_WITH_OPENMP)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      message(FATAL_ERROR "GDEM_SANITIZE_THREAD with OpenMP needs Clang and LLVM's libomp "
+                          "(-DCMAKE_CXX_COMPILER=clang++; Debian packages clang, libomp-dev), "
+                          "or -DGDEM_OPENMP=OFF")
+    endif()
+    get_filename_component(gdem_clang_dir "${CMAKE_CXX_COMPILER}" REALPATH)
+    get_filename_component(gdem_clang_dir "${gdem_clang_dir}" DIRECTORY)
+    find_library(GDEM_ARCHER_LIBRARY NAMES archer HINTS "${gdem_clang_dir}/../lib")
+    if(NOT GDEM_ARCHER_LIBRARY)
+      message(FATAL_ERROR "GDEM_SANITIZE_THREAD: LLVM's OpenMP tool libarcher was not found "
+                          "(Debian package libomp-dev of the same LLVM as ${CMAKE_CXX_COMPILER}); "
+                          "set GDEM_ARCHER_LIBRARY to its path")
+    endif()
+  endif()
+  target_compile_options(gdem_build_flags INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(gdem_build_flags INTERFACE -fsanitize=thread)
 endif()
 
 if(GDEM_BUILD_TESTS)

@@ -3,11 +3,24 @@
 #   bash scripts/test.sh              Release build: all tests, then install + downstream check
 #   bash scripts/test.sh --sanitize   Debug build (-O1) with AddressSanitizer + UBSan: the doctest
 #                                     suites (the gdem-run CLI tests run in the Release pass)
+#   bash scripts/test.sh --tsan       Debug build (-O1, Clang) with ThreadSanitizer, OpenMP through
+#                                     LLVM's libomp and its Archer tool: the doctest suites but the
+#                                     allocation counter (tests/CMakeLists.txt)
 # Installs missing Debian packages first (scripts/deps.sh). Build trees go to build/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/deps.sh
 jobs=$(nproc)
+if [ "${1:-}" = "--tsan" ]; then
+  bash scripts/deps.sh clang libomp-dev
+  b=build/tsan
+  cmake -S . -B $b -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
+        -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DGDEM_SANITIZE_THREAD=ON \
+        -DGDEM_BUILD_BENCHMARKS=OFF -DGDEM_BUILD_EXAMPLES=OFF
+  cmake --build $b -j"$jobs"
+  ctest --test-dir $b --output-on-failure -j"$jobs"
+  exit 0
+fi
+bash scripts/deps.sh
 if [ "${1:-}" = "--sanitize" ]; then
   b=build/sanitize
   cmake -S . -B $b -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DGDEM_SANITIZE=ON \

@@ -15,10 +15,18 @@ function(gdem_add_test_area area)
   target_include_directories(test_${area} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   add_test(NAME ${area} COMMAND test_${area})
   set_tests_properties(${area} PROPERTIES TIMEOUT 600)
+  if(GDEM_SANITIZE_THREAD)
+    set_tests_properties(${area} PROPERTIES ENVIRONMENT
+      "OMP_TOOL_LIBRARIES=${GDEM_ARCHER_LIBRARY};TSAN_OPTIONS=ignore_noninstrumented_modules=1:halt_on_error=1:second_deadlock_stack=1")
+  endif()
 endfunction()
 
 gdem_add_test_area(core)
-gdem_add_test_area(alloc)
+# ThreadSanitizer's runtime defines malloc and the global operator new itself, which the
+# allocation counter replaces: that area is left out of a ThreadSanitizer build.
+if(NOT GDEM_SANITIZE_THREAD)
+  gdem_add_test_area(alloc)
+endif()
 gdem_add_test_area(ensemble)
 gdem_add_test_area(measure)
 gdem_add_test_area(driver)

@@ -121,7 +121,8 @@ std::vector<run_summary> combine_points(const std::vector<run_summary>& runs) {
   for (const auto& r : runs)
     by_point[r.point + (r.flowing ? "flowing" : "arrested")].push_back(r);
   std::vector<run_summary> out;
-  for (const auto& [key, rs] : by_point) {
+  for (const auto& entry : by_point) {
+    const std::vector<run_summary>& rs = entry.second; // not a binding: the lambda below uses it
     run_summary c = rs.front();
     c.realisations = rs.size();
     if (rs.size() > 1 && c.flowing) {

@@ -94,8 +94,9 @@ TEST_CASE("calibration reproduces THEORY.md section 1 numbers") {
 
 TEST_CASE("head-on collision: contact time and restitution of the paper's law") {
   const double tc = 2.2285, e_n = 0.7788; // THEORY.md section 1
-  for (const auto& [dt_over_tc, tol] : {std::pair{0.02, 0.01}, std::pair{0.01, 0.005}}) {
-    for (double v0 : {1e-3, 0.01, 0.1}) { // the linear law's tc and e_n do not depend on speed
+  for (const auto& [dt_over_tc_, tol] : {std::pair{0.02, 0.01}, std::pair{0.01, 0.005}}) {
+    const double dt_over_tc = dt_over_tc_; // a plain local: INFO's lambda captures it
+    for (double v0 : {1e-3, 0.01, 0.1}) {  // the linear law's tc and e_n do not depend on speed
       const auto res = head_on(0.5, dt_over_tc, v0);
       INFO("dt/tc = ", dt_over_tc, ", v0 = ", v0, ": contact time ", res.contact_time,
            ", restitution ", res.restitution);
@@ -399,7 +400,8 @@ TEST_CASE("oblique collision, gross sliding: tangential impulse is mu_s times th
   // by J_t (1/me + R_1^2/I_1 + R_2^2/I_2) (rigid-body impact theory, spheres I = m d^2/10).
   // Speeds are tiny so that the pair barely rotates during the contact (error ~ v_t tc / d).
   const double vn = 1e-6, mu_s = 0.1;
-  for (const auto& [d1, d2] : {std::pair{1.0, 1.0}, std::pair{0.9, 1.1}}) {
+  for (const auto& [d1_, d2_] : {std::pair{1.0, 1.0}, std::pair{0.9, 1.1}}) {
+    const double d1 = d1_, d2 = d2_; // plain locals: INFO's lambda captures them
     gdem::hooke<double>::params prm;
     prm.mu_s = mu_s;
     prm.gamma_t = 0.1;
@@ -525,8 +527,9 @@ TEST_CASE("Hertz head-on elastic collision: contact time 2.94 delta_max / v0") {
   prm.mu_s = 0.3;
   const gdem::hertz_mindlin<double> law(prm);
   const double beta = std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
-  for (const auto& [d1, d2, v0] :
+  for (const auto& [d1_, d2_, v0_] :
        {std::tuple{1.0, 1.0, 0.01}, std::tuple{1.0, 1.0, 0.1}, std::tuple{0.9, 1.1, 0.03}}) {
+    const double d1 = d1_, d2 = d2_, v0 = v0_; // plain locals: INFO's lambda captures them
     const double m1 = density * pi * d1 * d1 * d1 / 6, m2 = density * pi * d2 * d2 * d2 / 6;
     const double me = m1 * m2 / (m1 + m2), reff = 0.25 * d1 * d2 / (0.5 * (d1 + d2));
     const double k = prm.kn * std::sqrt(reff);

@@ -42,13 +42,15 @@ T energy_error(Ens ens, T dt, T t_end, std::uint64_t seed) {
   const T e0 = sim.extended_energy();
   const T scale = sim.translational_energy();
   T err = 0;
+  std::size_t contacts = 0; // the most at any step: the gas collides
   const auto n = static_cast<std::uint64_t>(std::llround(t_end / dt));
   for (std::uint64_t k = 0; k < n; ++k) {
     sim.step();
     const T e = sim.extended_energy() - sim.ensemble().shear_work();
     err = std::max(err, std::abs(e - e0));
+    contacts = std::max(contacts, sim.contact_count());
   }
-  CHECK(sim.contact_count() > 0);
+  CHECK(contacts > 0);
   return err / scale;
 }
 
@@ -62,11 +64,16 @@ TEST_CASE("constant_stress conserves the extended energy to O(dt^2) (tau = 0 and
     gdem::constant_stress<T> ens(sc);
     ens.for_particles(120);
     const T dt = 0.04, t_end = 120.0;
-    const T e1 = energy_error(ens, dt, t_end, 3);
-    const T e2 = energy_error(ens, dt / 2, t_end, 3);
+    // Summed over six gases: the maximum error of one chaotic trajectory depends on its few
+    // closest collisions, and its dt / (dt/2) ratio spreads 2.6-8 with the compiler's rounding.
+    T e1 = 0, e2 = 0;
+    for (const std::uint64_t seed : {3, 4, 5, 6, 7, 8}) {
+      e1 += energy_error(ens, dt, t_end, seed);
+      e2 += energy_error(ens, dt / 2, t_end, seed);
+    }
     MESSAGE("relative extended-energy error: dt " << e1 << ", dt/2 " << e2 << ", ratio "
                                                   << e1 / e2);
-    CHECK(e1 < 1e-2);
+    CHECK(e1 < 6e-2);
     CHECK(e1 / e2 > 2.8);
     CHECK(e1 / e2 < 5.5);
   }
@@ -137,7 +144,8 @@ TEST_CASE("constant_volume: volume constant to round-off, L as prescribed, SLLOD
   const mat3 f = sim.cell().deformation_gradient();
   CHECK(f(0, 1) == doctest::Approx(rate * sim.time()).epsilon(1e-10));
   CHECK(f(0, 0) == doctest::Approx(1.0).epsilon(1e-12));
-  CHECK_THROWS_AS(gdem::constant_volume<T>(mat3::Identity()), gdem::parameter_error);
+  CHECK_THROWS_AS(static_cast<void>(gdem::constant_volume<T>(mat3::Identity())),
+                  gdem::parameter_error);
 }
 
 TEST_CASE("a contact across the periodic boundary sees the Lees–Edwards velocity") {
@@ -171,7 +179,9 @@ TEST_CASE("a contact across the periodic boundary sees the Lees–Edwards veloci
 
 TEST_CASE("steady shear with flips agrees with the same run without flips while it is valid") {
   const auto cal = gdem::calibrate_hooke<T>(0.3);
-  auto [p, c] = gas(200, 0.3, 0.0, 13);
+  auto state = gas(200, 0.3, 0.0, 13); // not a structured binding: the lambda captures its parts
+  auto& p = std::get<0>(state);
+  auto& c = std::get<1>(state);
   auto make = [&](bool flips) {
     gdem::step_options<T> o;
     o.dt = cal.dt;

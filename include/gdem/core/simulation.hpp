@@ -1118,7 +1118,8 @@ private:
         return;
       touched_.resize(h.size());
       for (std::size_t k = 0; k < h.size(); ++k)
-        touched_[k] = (h[k][0] != T(0)) | (h[k][1] != T(0)) | (h[k][2] != T(0));
+        touched_[k] = static_cast<std::uint8_t>(int{h[k][0] != T(0)} | int{h[k][1] != T(0)} |
+                                                int{h[k][2] != T(0)});
       touched_valid_ = true;
     }
   }
