@@ -1071,9 +1071,8 @@ private:
         remap_touched(*from); // the flags move with the springs
       } else {
         history_.restore(pairs_, p_.id);
-        touched_valid_ = false;
+        touched_valid_ = false; // rebuilt by compute_forces before the kernel reads them
       }
-      sync_touched();
       plan_parts();
     }
     force_rebuild_ = false;
