@@ -10,7 +10,7 @@
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
-#include "gdem/neighbour/concepts.hpp"
+#include "gdem/core/pair_list.hpp"
 
 #include <algorithm>
 #include <cstdint>

@@ -8,6 +8,7 @@
 // stencil is deduplicated, so each pair of bins, and hence each pair, is visited once.
 #pragma once
 
+#include "gdem/detail/parallel.hpp"
 #include "gdem/neighbour/concepts.hpp"
 
 #include <algorithm>

@@ -20,6 +20,7 @@
 // rebuild_count() counts the outer builds (binning), inner_rebuild_count() the refilterings.
 #pragma once
 
+#include "gdem/detail/parallel.hpp"
 #include "gdem/neighbour/verlet_list.hpp"
 
 #include <algorithm>
