@@ -1,9 +1,9 @@
 // gdem/contact/concepts.hpp — what a contact law must provide (the ContactLaw concept).
 //
 // A contact law is a small value type evaluated once per touching pair per step. The fused force
-// loop (gdem/core/simulation.hpp) computes the pair geometry and kinematics, calls `evaluate`, and
-// accumulates force, torques and the contact virial. `contact/hooke.hpp` is the commented
-// prototype; read it first.
+// pass (gdem/integrate/detail/force_kernel.hpp) computes the pair geometry and kinematics, calls
+// `evaluate`, and accumulates force, torques and the contact virial. `contact/hooke.hpp` is the
+// commented prototype; read it first.
 //
 // Static capabilities let the kernel skip what a law does not need:
 //   has_history  — the law keeps per-contact state (history_type), stored beside the pair list and

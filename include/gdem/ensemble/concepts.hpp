@@ -1,6 +1,6 @@
 // gdem/ensemble/concepts.hpp — the Ensemble concept: a rule for how the cell moves.
 //
-// The integrator (gdem/core/simulation.hpp; THEORY.md section 4, "Integrator") calls
+// The integrator (gdem/integrate/simulation.hpp; THEORY.md section 4, "Integrator") calls
 //   half_kick(ctx)          twice per step, with the internal stress of the current state
 //                           (stress ensembles advance the cell momentum P_g by dt/2;
 //                           prescribed-rate ensembles do nothing);

@@ -8,8 +8,8 @@
 // reference used by the convergence tests (e.g. against runge_kutta_dopri5).
 #pragma once
 
-#include "gdem/core/simulation.hpp"
 #include "gdem/ensemble/fixed_cell.hpp"
+#include "gdem/integrate/simulation.hpp"
 
 #include <vector>
 

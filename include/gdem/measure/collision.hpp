@@ -6,7 +6,7 @@
 // normal restitution is e_n = -(v_12 . n)_after / (v_12 . n)_before (THEORY.md section 1).
 #pragma once
 
-#include "gdem/core/simulation.hpp"
+#include "gdem/integrate/simulation.hpp"
 
 #include <cmath>
 
