@@ -169,6 +169,7 @@ struct prescribed_gradient {
   using scalar_type = double;
   mat3 l = mat3::Zero();
   void half_kick(const gdem::ensemble_context<double>&) noexcept {}
+  static constexpr bool uses_stress = false;
   [[nodiscard]] mat3 velocity_gradient() const noexcept { return l; }
   [[nodiscard]] bool mtk() const noexcept { return false; }
   [[nodiscard]] double cell_energy(const gdem::triclinic_cell<double>&) const noexcept {

@@ -513,3 +513,21 @@ TEST_CASE("nested Verlet list: refiltered pairs keep their slots; threads give t
   CHECK(kept > 10 * fresh);
   CHECK(fresh > 0);
 }
+
+namespace {
+/// The verlet list with its motion hook misspelt: a strategy, but not motion_bounded.
+struct misspelt_hook : verlet_list<double> {
+  using verlet_list<double>::verlet_list;
+  void note_motoin(double) noexcept {}
+  void note_motion() = delete;
+};
+} // namespace
+
+TEST_CASE("strategy capabilities are named concepts that a misspelt hook does not model") {
+  CHECK(gdem::motion_bounded<verlet_list<double>>);
+  CHECK(gdem::slot_tracking<nested_verlet_list<double>>);
+  CHECK(gdem::threaded_build<linked_cells<double>>);
+  CHECK_FALSE(gdem::motion_bounded<all_pairs<double>>);
+  CHECK(gdem::neighbour_strategy<misspelt_hook>);
+  CHECK_FALSE(gdem::motion_bounded<misspelt_hook>);
+}

@@ -281,3 +281,29 @@ TEST_CASE("stress-controlled ensembles reject bad parameters by name") {
                        doctest::Contains("ensemble.shear_stress_ratio"), gdem::parameter_error);
   CHECK(gdem::default_cell_mass<T>(1000) == doctest::Approx(1000 / 4.84));
 }
+
+namespace {
+/// An ensemble that does not say whether it reads the stress.
+struct silent_ensemble {
+  using scalar_type = double;
+  void half_kick(const gdem::ensemble_context<double>&) noexcept {}
+  [[nodiscard]] mat3 velocity_gradient() const noexcept { return mat3::Zero(); }
+  [[nodiscard]] bool mtk() const noexcept { return false; }
+  [[nodiscard]] double cell_energy(const gdem::triclinic_cell<double>&) const noexcept {
+    return 0.0;
+  }
+};
+struct declared_ensemble : silent_ensemble {
+  static constexpr bool uses_stress = false;
+};
+} // namespace
+
+TEST_CASE("an ensemble must declare uses_stress; the barostats are stress_driven") {
+  CHECK_FALSE(gdem::ensemble<silent_ensemble>);
+  CHECK(gdem::ensemble<declared_ensemble>);
+  CHECK_FALSE(gdem::stress_driven<declared_ensemble>);
+  CHECK(gdem::stress_driven<gdem::constant_stress<double>>);
+  CHECK(gdem::has_cell_momentum<gdem::pressure_shear_rate<double>>);
+  CHECK_FALSE(gdem::stress_driven<gdem::constant_volume<double>>);
+  CHECK_FALSE(gdem::has_cell_momentum<gdem::fixed_cell<double>>);
+}

@@ -55,4 +55,6 @@ private:
   params p_{};
 };
 
+static_assert(lane_contact_law<frictionless<double>> && lane_contact_law<frictionless<float>>);
+
 } // namespace gdem

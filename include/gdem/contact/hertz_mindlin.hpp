@@ -87,4 +87,6 @@ private:
   params p_{};
 };
 
+static_assert(lane_contact_law<hertz_mindlin<double>> && lane_contact_law<hertz_mindlin<float>>);
+
 } // namespace gdem

@@ -136,4 +136,6 @@ typename hooke<T>::params to_hooke_params(const hooke_calibration<T>& c,
   return {c.kn, c.kt, c.gamma_n, c.gamma_t, c.mu_s, lever};
 }
 
+static_assert(lane_contact_law<hooke<double>> && lane_contact_law<hooke<float>>);
+
 } // namespace gdem

@@ -33,10 +33,25 @@ template <class E>
 concept ensemble = requires(E e, const E& ce, const ensemble_context<typename E::scalar_type>& ctx,
                             const triclinic_cell<typename E::scalar_type>& c) {
   typename E::scalar_type;
+  { E::uses_stress } -> std::convertible_to<bool>;
   {e.half_kick(ctx)};
   { ce.velocity_gradient() } -> std::convertible_to<mat3<typename E::scalar_type>>;
   { ce.mtk() } -> std::convertible_to<bool>;
   { ce.cell_energy(c) } -> std::convertible_to<typename E::scalar_type>;
+};
+
+/// An ensemble whose half kicks read the internal stress and the kinetic energy (the barostats:
+/// `uses_stress = true`): the simulation sums them at every half step. For the others
+/// (`uses_stress = false`) the stress is computed on demand and ctx.sigma_int is not current.
+template <class E>
+concept stress_driven = ensemble<E> && E::uses_stress;
+
+/// An ensemble with a cell momentum P_g that a checkpoint keeps and restores.
+template <class E>
+concept has_cell_momentum = ensemble<E> &&
+    requires(E e, const E& ce, const mat3<typename E::scalar_type>& g) {
+  { ce.cell_momentum() } -> std::convertible_to<mat3<typename E::scalar_type>>;
+  e.set_cell_momentum(g);
 };
 
 } // namespace gdem

@@ -22,4 +22,6 @@ public:
   using base::base;
 };
 
+static_assert(stress_driven<constant_stress<double>> && has_cell_momentum<constant_stress<double>>);
+
 } // namespace gdem

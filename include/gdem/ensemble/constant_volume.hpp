@@ -61,4 +61,8 @@ public:
   }
 };
 
+static_assert(ensemble<imposed_rate<double>> && !stress_driven<imposed_rate<double>>);
+static_assert(ensemble<constant_volume<double>> && !stress_driven<constant_volume<double>> &&
+              !has_cell_momentum<constant_volume<double>>);
+
 } // namespace gdem

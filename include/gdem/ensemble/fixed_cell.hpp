@@ -18,4 +18,7 @@ struct fixed_cell {
   [[nodiscard]] T cell_energy(const triclinic_cell<T>&) const noexcept { return T(0); }
 };
 
+static_assert(ensemble<fixed_cell<double>> && !stress_driven<fixed_cell<double>> &&
+              !has_cell_momentum<fixed_cell<double>>);
+
 } // namespace gdem

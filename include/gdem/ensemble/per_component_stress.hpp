@@ -20,4 +20,7 @@ public:
   using base::base;
 };
 
+static_assert(stress_driven<per_component_stress<double>> &&
+              has_cell_momentum<per_component_stress<double>>);
+
 } // namespace gdem

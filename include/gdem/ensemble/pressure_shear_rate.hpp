@@ -29,4 +29,7 @@ public:
   }
 };
 
+static_assert(stress_driven<pressure_shear_rate<double>> &&
+              has_cell_momentum<pressure_shear_rate<double>>);
+
 } // namespace gdem

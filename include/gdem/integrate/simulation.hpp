@@ -64,7 +64,7 @@ public:
       : p_(std::move(p)), cell_(std::move(cell)), law_(std::move(law)), ens_(std::move(ens)),
         nb_(std::move(nb)), opt_(opt), parts_(opt.threads) {
     validate();
-    if constexpr (requires(Neighbour & nb, unsigned t) { nb.set_threads(t); })
+    if constexpr (threaded_build<Neighbour>)
       nb_.set_threads(opt_.threads);
     sort_.sort_at_next_build(opt_.sort_every);
     for (auto& x : p_.s)
@@ -548,14 +548,8 @@ private:
     return min_width_after_reduction(h) > T(2) * (cutoff_ + nb_.skin());
   }
 
-  /// Ensembles that read the internal stress at half kicks (the barostats) declare
-  /// `static constexpr bool uses_stress = true`; for the others it is computed on demand.
-  static constexpr bool ensemble_uses_stress() {
-    if constexpr (requires { Ensemble::uses_stress; })
-      return Ensemble::uses_stress;
-    else
-      return true;
-  }
+  /// The ensemble reads the internal stress at half kicks (stress_driven): it is kept current.
+  static constexpr bool ensemble_uses_stress() { return stress_driven<Ensemble>; }
 
   /// The barostat's inputs; 2 KE comes from the end-of-step kick's kinetic tensor while the
   /// velocities are unchanged since (mutable state() access or a new kick clears kinetic_fresh_).

@@ -33,4 +33,7 @@ private:
   std::size_t rebuilds_ = 0;
 };
 
+static_assert(neighbour_strategy<all_pairs<double>> && !motion_bounded<all_pairs<double>> &&
+              !threaded_build<all_pairs<double>> && !slot_tracking<all_pairs<double>>);
+
 } // namespace gdem

@@ -36,4 +36,28 @@ concept neighbour_strategy = requires(S s, const particles<typename S::scalar_ty
   { s.skin() } -> std::convertible_to<typename S::scalar_type>;
 };
 
+/// A strategy with a displacement criterion that takes a bound on the motion instead of testing
+/// every particle: the simulation calls note_motion(ds) before each update with a bound on every
+/// particle's reduced displacement since the previous update (not called after flips, reordering
+/// or set-up changes).
+template <class S>
+concept motion_bounded = neighbour_strategy<S> && requires(S s, typename S::scalar_type ds) {
+  s.note_motion(ds);
+};
+
+/// A strategy that builds with threads: the simulation calls set_threads(run.threads) once; the
+/// list must not depend on it.
+template <class S>
+concept threaded_build = neighbour_strategy<S> && requires(S s, unsigned t) {
+  s.set_threads(t);
+};
+
+/// A strategy that says where each pair of a rebuilt list was in its previous list:
+/// previous_slots() returns null or, for each new pair (same orientation), its index in the
+/// previous list (UINT32_MAX for a new pair); the histories then move by slot, not by id.
+template <class S>
+concept slot_tracking = neighbour_strategy<S> && requires(const S s) {
+  { s.previous_slots() } -> std::same_as<const std::vector<std::uint32_t>*>;
+};
+
 } // namespace gdem

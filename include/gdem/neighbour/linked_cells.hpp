@@ -159,4 +159,7 @@ private:
   unsigned threads_ = 1;
 };
 
+static_assert(threaded_build<linked_cells<double>> && !motion_bounded<linked_cells<double>> &&
+              !slot_tracking<linked_cells<double>>);
+
 } // namespace gdem

@@ -173,4 +173,8 @@ private:
   std::size_t rebuilds_ = 0, inner_rebuilds_ = 0;
 };
 
+static_assert(motion_bounded<nested_verlet_list<double>> &&
+              threaded_build<nested_verlet_list<double>> &&
+              slot_tracking<nested_verlet_list<double>>);
+
 } // namespace gdem

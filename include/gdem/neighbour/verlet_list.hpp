@@ -146,4 +146,7 @@ private:
   std::size_t rebuilds_ = 0;
 };
 
+static_assert(motion_bounded<verlet_list<double>> && threaded_build<verlet_list<double>> &&
+              !slot_tracking<verlet_list<double>>);
+
 } // namespace gdem

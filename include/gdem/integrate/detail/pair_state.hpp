@@ -44,7 +44,7 @@ public:
   template <neighbour_strategy Neighbour>
   bool update(Neighbour& nb, const particles<T>& p, const triclinic_cell<T>& cell, T cutoff,
               bool force, const std::vector<T>* motion, double* lists_timer) {
-    if constexpr (requires(Neighbour & s, T ds) { s.note_motion(ds); }) {
+    if constexpr (motion_bounded<Neighbour>) {
       if (motion) {
         T m = 0;
         for (const T x : *motion)
@@ -62,9 +62,7 @@ public:
       // refiltering) lets the histories move by slot; otherwise they are matched by particle id.
       // Slots apply only while neither list was regrouped here (both in the strategy's order).
       const std::vector<std::uint32_t>* from = nullptr;
-      if constexpr (requires(const Neighbour& s) {
-                      { s.previous_slots() } -> std::same_as<const std::vector<std::uint32_t>*>;
-                    })
+      if constexpr (slot_tracking<Neighbour>)
         from = list_in_strategy_order_ && !histories_given_ ? nb.previous_slots() : nullptr;
       const bool by_slot = from != nullptr && from->size() == scratch_pairs_.size() &&
                            detail::grouped_by_first(scratch_pairs_);
