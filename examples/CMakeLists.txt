@@ -13,3 +13,5 @@ target_link_libraries(gdem-run PRIVATE gdem::gdem Boost::program_options gdem_bu
 # gdem-calibrate: power-law fits over many summary.json files (issue 4).
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 gdem_add_example(gdem-calibrate calibrate Boost::program_options)
+gdem_add_example(custom_contact_law 06_custom_contact_law)
+gdem_add_example(custom_ensemble 07_custom_ensemble)

@@ -531,3 +531,45 @@ TEST_CASE("strategy capabilities are named concepts that a misspelt hook does no
   CHECK(gdem::neighbour_strategy<misspelt_hook>);
   CHECK_FALSE(gdem::motion_bounded<misspelt_hook>);
 }
+
+TEST_CASE_TEMPLATE("with unequal radii every strategy lists every touching pair; the nested list "
+                   "only those within R_i + R_j + its inner skin",
+                   S, all_pairs<double>, linked_cells<double>, verlet_list<double>,
+                   nested_verlet_list<double>) {
+  std::mt19937_64 g(77);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  S strategy = make_strategy<S>();
+  constexpr bool nested = std::same_as<S, nested_verlet_list<double>>;
+  std::size_t touching = 0, beyond_contact = 0;
+  for (int system = 0; system < 20; ++system) {
+    const gdem::triclinic_cell<double> cell(5.0, 5.5, 6.0);
+    auto p = random_points(g, 150);
+    for (auto& r : p.radius)
+      r = 0.25 + 0.25 * u(g); // diameters 0.5 to 1
+    const double cutoff = 2.0 * p.max_radius();
+    gdem::pair_vector list;
+    strategy.update(p, cell, cutoff, true, list);
+    std::set<id_pair> listed;
+    for (const auto& [i, j] : list) {
+      listed.insert(std::minmax(p.id[i], p.id[j]));
+      const double d = cell.min_image(p.s[i], p.s[j]).norm();
+      if (nested) // the contract of the nested list: touching pairs plus its inner skin
+        CHECK(d < std::min(cutoff, p.radius[i] + p.radius[j]) + 0.05 * (1 + 1e-12));
+    }
+    for (std::uint32_t i = 0; i < p.size(); ++i)
+      for (std::uint32_t j = i + 1; j < p.size(); ++j) {
+        const double d = cell.min_image(p.s[i], p.s[j]).norm();
+        const double contact = p.radius[i] + p.radius[j];
+        if (d < contact) {
+          ++touching;
+          CHECK(listed.count(std::minmax(p.id[i], p.id[j])) == 1);
+        } else if (d < cutoff && d > contact + 0.05)
+          beyond_contact += listed.count(std::minmax(p.id[i], p.id[j]));
+      }
+  }
+  CHECK(touching > 300);
+  if (nested)
+    CHECK(beyond_contact == 0); // pairs within the cutoff but apart are not all listed
+  else
+    CHECK(beyond_contact > 0);
+}

@@ -96,10 +96,39 @@ enum class lever_arm {
   radius        ///< l_i = R_i, as LAMMPS: angular momentum conserved to O(delta/d)
 };
 
-namespace detail {
+/// The interaction rule the force pass follows for a law: a pair interacts while
+///   |r_ij| < R_i + R_j + law.reach_beyond_contact()
+/// (the law's pull-off distance, >= 0; 0 for a law without that member: hard spheres, which
+/// interact only while they overlap), and the neighbour cutoff grows by the same distance. When
+/// a pair stops interacting its history is reset, unless the law declares
+/// `static constexpr bool resets_history = false`. Contact counts, Z and rattlers count the
+/// interacting pairs.
+template <class C>
+concept reaches_beyond_contact = contact_law<C> && requires(const C& law) {
+  { law.reach_beyond_contact() } -> std::convertible_to<typename C::scalar_type>;
+};
+
+/// The distance beyond contact within which a pair interacts under `law` (0 for hard spheres).
+template <contact_law Law>
+[[nodiscard]] typename Law::scalar_type reach_beyond_contact(const Law& law) {
+  if constexpr (reaches_beyond_contact<Law>)
+    return law.reach_beyond_contact();
+  else
+    return typename Law::scalar_type(0);
+}
+
+/// Whether the history of a pair is reset when it stops interacting (true unless the law
+/// declares `resets_history = false`).
+template <contact_law Law>
+inline constexpr bool history_resets = [] {
+  if constexpr (requires { Law::resets_history; })
+    return bool(Law::resets_history);
+  else
+    return true;
+}();
 
 /// The Cundall–Strack tangential spring shared by hooke and hertz_mindlin (THEORY.md section 2),
-/// on one lane, in scalars:
+/// on one lane, in scalars (a building block for laws with a tangential spring):
 ///   v_t = v_ij - (v_ij . n) n - (l_i w_i + l_j w_j) x n;  u += v_t dt;  u -= (u . n) n;
 ///   f_t = -kt u - damp_t v_t;  if |f_t| > cap: f_t <- cap f_t/|f_t|, u = -(f_t + damp_t v_t)/kt
 /// (`inv_kt` = 1/kt, or 0 when kt = 0, which then leaves u = 0 when sliding). The sliding test is
@@ -214,11 +243,13 @@ GDEM_ALWAYS_INLINE void set_result(contact_lane<T>& c, const contact_result<T>& 
   c.fn = r.normal_force;
 }
 
-/// evaluate() of a lane law: one lane, the history written back.
+/// evaluate() of a lane law through its evaluate_lane(): one lane from the geometry and the
+/// history, the history written back (the one-contact evaluate() of frictionless.hpp and
+/// hooke.hpp is this call).
 template <class Law, class H>
 GDEM_ALWAYS_INLINE contact_result<typename Law::scalar_type>
-evaluate_one(const Law& law, const contact_geometry<typename Law::scalar_type>& g, H& u,
-             typename Law::scalar_type dt) noexcept {
+evaluate_as_lane(const Law& law, const contact_geometry<typename Law::scalar_type>& g, H& u,
+                 typename Law::scalar_type dt) noexcept {
   using T = typename Law::scalar_type;
   contact_lane<T> c = make_lane(g, u);
   law.evaluate_lane(c, dt);
@@ -227,7 +258,5 @@ evaluate_one(const Law& law, const contact_geometry<typename Law::scalar_type>& 
   return {vec3<T>(c.fx, c.fy, c.fz), vec3<T>(c.tix, c.tiy, c.tiz), vec3<T>(c.tjx, c.tjy, c.tjz),
           c.fn};
 }
-
-} // namespace detail
 
 } // namespace gdem

@@ -3,6 +3,9 @@
 // F_n = kn delta - gamma_n me (v_ij . n), force on i F_n n; no tangential force, no torque and
 // no history (the kernel skips spins and history storage for this law).
 // Parameters: kn [force/length], gamma_n [1/time] (multiplied by the pair's effective mass).
+// The force pass (see hooke.hpp for the protocol) evaluates touching pairs only (d < R_i + R_j)
+// through evaluate_lane; has_history = needs_spin = false skip the history and the spin loads,
+// the torque scatter and the touched flags.
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -34,7 +37,7 @@ struct frictionless {
 
   GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& h,
                                                 T dt) const noexcept {
-    return detail::evaluate_one(*this, g, h, dt);
+    return evaluate_as_lane(*this, g, h, dt);
   }
   /// The model above on one lane (the force loop's vectorised path; see lane_contact_law).
   GDEM_ALWAYS_INLINE void evaluate_lane(contact_lane<T>& c, T) const noexcept {

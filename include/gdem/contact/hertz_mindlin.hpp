@@ -8,6 +8,8 @@
 // Parameters: kn, kt [force/length^2]; gamma_n, gamma_t [1/(time length)]; mu_s [-].
 // Time-step check: the contact stiffness grows with overlap; `max_frequency` uses the stiffness at
 // a design overlap delta_max = max_overlap_fraction * R_eff (default 5%).
+// The force pass follows the protocol described in hooke.hpp (touching pairs only, spring zeroed
+// on opening, evaluate_lane in vectorised batches, spins and torques).
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -49,7 +51,7 @@ struct hertz_mindlin {
 
   GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u,
                                                 T dt) const noexcept {
-    return detail::evaluate_one(*this, g, u, dt);
+    return evaluate_as_lane(*this, g, u, dt);
   }
 
   /// The model above on one lane (the force loop's vectorised path; see lane_contact_law).
@@ -58,11 +60,11 @@ struct hertz_mindlin {
     const T vn = c.vx * c.nx + c.vy * c.ny + c.vz * c.nz;
     c.fn = poly * (p_.kn * c.delta - p_.gamma_n * c.meff * vn);
     T li, lj;
-    detail::lever_arms(c, p_.lever, li, lj);
+    lever_arms(c, p_.lever, li, lj);
     const T kt = poly * p_.kt;
     const T inv_kt = p_.kt > T(0) ? T(1) / kt : T(0);
-    detail::cundall_strack(c, vn, li, lj, dt, kt, inv_kt, poly * p_.gamma_t * c.meff,
-                           p_.mu_s * std::abs(c.fn));
+    cundall_strack(c, vn, li, lj, dt, kt, inv_kt, poly * p_.gamma_t * c.meff,
+                   p_.mu_s * std::abs(c.fn));
   }
 
   /// Elastic energy: (2/5) kn sqrt(R_eff) delta^(5/2) + (1/2) kt sqrt(delta R_eff) |u_t|^2.

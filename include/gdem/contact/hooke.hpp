@@ -15,6 +15,14 @@
 //   mu_s    [-] sliding friction coefficient; lever arm convention (see concepts.hpp).
 // History: the tangential spring u_t, stored for the pair as evaluated (i, j); it changes sign when
 // the pair is evaluated the other way round (`reversed`).
+//
+// The protocol the force pass follows with this law (integrate/detail/force_kernel.hpp): for each
+// listed pair it tests |r_ij| < R_i + R_j (no reach_beyond_contact: hard spheres); a pair that
+// stops touching has its spring zeroed (resets_history is not declared: true). For a touching pair
+// it loads u_t and, because needs_spin, the spins, fills a contact_lane and calls evaluate_lane
+// (64 pairs per batch, vectorised; evaluate() is the same computation for one contact), then
+// stores u_t back, adds the force and torques to i and j and r_ij (x) F to the virial. The step's
+// forces advance u_t by dt; computing the forces of a given state passes dt = 0 and keeps u_t.
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -59,7 +67,7 @@ struct hooke {
 
   GDEM_ALWAYS_INLINE contact_result<T> evaluate(const contact_geometry<T>& g, history_type& u,
                                                 T dt) const noexcept {
-    return detail::evaluate_one(*this, g, u, dt);
+    return evaluate_as_lane(*this, g, u, dt);
   }
 
   /// The model above on one lane (the force loop's vectorised path; see lane_contact_law).
@@ -67,9 +75,9 @@ struct hooke {
     const T vn = c.vx * c.nx + c.vy * c.ny + c.vz * c.nz;
     c.fn = p_.kn * c.delta - p_.gamma_n * c.meff * vn;
     T li, lj;
-    detail::lever_arms(c, p_.lever, li, lj);
-    detail::cundall_strack(c, vn, li, lj, dt, p_.kt, inv_kt_, p_.gamma_t * c.meff,
-                           p_.mu_s * std::abs(c.fn));
+    lever_arms(c, p_.lever, li, lj);
+    cundall_strack(c, vn, li, lj, dt, p_.kt, inv_kt_, p_.gamma_t * c.meff,
+                   p_.mu_s * std::abs(c.fn));
   }
 
   /// Elastic energy stored in the contact: kn delta^2/2 + kt |u_t|^2/2.

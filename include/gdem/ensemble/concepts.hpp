@@ -1,9 +1,14 @@
 // gdem/ensemble/concepts.hpp — the Ensemble concept: a rule for how the cell moves.
 //
 // The integrator (gdem/integrate/simulation.hpp; THEORY.md section 4, "Integrator") calls
-//   half_kick(ctx)          twice per step, with the internal stress of the current state
-//                           (stress ensembles advance the cell momentum P_g by dt/2;
-//                           prescribed-rate ensembles do nothing);
+//   half_kick(ctx)          twice per step: ctx.phase = first at the start of the step, second
+//                           at its end, with the internal stress of the current state (stress
+//                           ensembles advance the cell momentum P_g by dt/2; prescribed-rate
+//                           ensembles do nothing);
+//   act_on_particles(ctx, p) only for an ensemble that has it (acts_on_particles): after the
+//                           first half kick and after the end-of-step particle kick (before the
+//                           stress), with the same phases; it may change the peculiar velocities
+//                           p.v and spins p.w (a drag, a thermostat), nothing else;
 //   velocity_gradient()     L used for the -L p terms, the drift H <- exp(L dt) H and the affine
 //                           term L r_ij of the contact relative velocity;
 //   mtk()                   whether the MTK pair of terms is active (particles: -(tr L / 3N) p);
@@ -14,19 +19,24 @@
 #pragma once
 
 #include "gdem/core/cell.hpp"
+#include "gdem/core/particles.hpp"
 
 #include <concepts>
 
 namespace gdem {
 
+/// Which of the step's two half kicks is being applied.
+enum class kick_phase { first, second };
+
 /// What an ensemble may read at a half kick.
 template <scalar T>
 struct ensemble_context {
   const triclinic_cell<T>& cell;
-  const mat3<T>& sigma_int; ///< internal stress (compressive positive, symmetrised)
-  T kinetic2;               ///< sum_i m_i |v'_i|^2 (twice the peculiar kinetic energy)
-  std::size_t n;            ///< number of particles
-  T dt_half;                ///< dt / 2
+  const mat3<T>& sigma_int;             ///< internal stress (compressive positive, symmetrised)
+  T kinetic2;                           ///< sum_i m_i |v'_i|^2 (twice the peculiar kinetic energy)
+  std::size_t n;                        ///< number of particles
+  T dt_half;                            ///< dt / 2
+  kick_phase phase = kick_phase::first; ///< the step's first or second half kick
 };
 
 template <class E>
@@ -45,6 +55,14 @@ concept ensemble = requires(E e, const E& ce, const ensemble_context<typename E:
 /// (`uses_stress = false`) the stress is computed on demand and ctx.sigma_int is not current.
 template <class E>
 concept stress_driven = ensemble<E> && E::uses_stress;
+
+/// An ensemble that acts on the particles' momenta (see the protocol above).
+template <class E>
+concept acts_on_particles = ensemble<E> &&
+    requires(E e, const ensemble_context<typename E::scalar_type>& ctx,
+             particles<typename E::scalar_type>& p) {
+  e.act_on_particles(ctx, p);
+};
 
 /// An ensemble with a cell momentum P_g that a checkpoint keeps and restores.
 template <class E>

@@ -5,6 +5,7 @@
 // Lees–Edwards velocity through the affine term L r_ij. `constant_volume` requires tr L = 0
 // (simple shear: L = shear_rate e_x e_y^T, the same quantity as LAMMPS fix deform xy erate);
 // `imposed_rate` accepts any upper-triangular L (e.g. isotropic compression for preparation).
+// Protocol: uses_stress = false (the stress is computed on demand only); half_kick does nothing.
 #pragma once
 
 #include "gdem/ensemble/concepts.hpp"

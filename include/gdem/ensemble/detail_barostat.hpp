@@ -8,6 +8,9 @@
 // so tau_ext > 0 drives L_xy = dv_x/dy > 0. The reference cell is the current cell at every step,
 // which turns the paper's -H Sigma H^T into the V (sigma_int - sigma_ext) above.
 // Cell mass W_g = N kn a^2 / w_g^2 with w_g = 2.2 sqrt(kn/m) by default (W_g = 0.207 N m a^2).
+// Protocol: uses_stress = true, so the step keeps sigma_int and kinetic2 current for both half
+// kicks; each half kick advances P_g by dt/2 and sets L = P_g / W_g; the work of the applied shear
+// stress is added at the first phase only (once per step, with the mid-step volume).
 #pragma once
 
 #include "gdem/ensemble/concepts.hpp"
@@ -31,6 +34,23 @@ template <scalar T>
 T default_cell_mass(std::size_t n, T kn = T(1), T a = T(1), T m = T(1), T w_factor = T(2.2)) {
   const T wg = w_factor * std::sqrt(kn / m);
   return T(n) * kn * a * a / (wg * wg);
+}
+
+/// The default cell mass for these particles: W_g = N kn a^2 / w_g^2 with w_g = w_factor
+/// sqrt(kn/m), m the mean particle mass and a the mean diameter. The stiffness cancels
+/// (W_g = N m a^2 / w_factor^2), so the same W_g serves every contact law; 0.207 N m a^2 with the
+/// default w_factor (THEORY.md section 4).
+template <scalar T>
+T default_cell_mass(const particles<T>& p, T w_factor = T(2.2)) {
+  T m = 0, a = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    m += p.mass[i];
+    a += T(2) * p.radius[i];
+  }
+  const T n = T(p.size());
+  m /= n;
+  a /= n;
+  return n * m * a * a / (w_factor * w_factor);
 }
 
 namespace detail {
@@ -84,9 +104,8 @@ public:
     // Work of the applied shear stress, dW/dt = V tau_ext (L_xy + L_yx) (THEORY.md section 4),
     // accumulated once per step with the L and mid-step volume that the cell drift uses, so that
     // E_ext - W is conserved to the integrator's order.
-    if (!second_half_)
+    if (ctx.phase == kick_phase::first)
       work_ += T(2) * h * vol * std::exp(l_.trace() * h) * c_.shear_stress * (l_(0, 1) + l_(1, 0));
-    second_half_ = !second_half_;
   }
 
   [[nodiscard]] mat3<T> velocity_gradient() const noexcept { return l_; }
@@ -152,7 +171,6 @@ private:
   mat3<T> pg_ = mat3<T>::Zero();
   mat3<T> l_ = mat3<T>::Zero();
   T work_ = T(0);
-  bool second_half_ = false; ///< the integrator calls half_kick twice per step
 };
 
 } // namespace detail

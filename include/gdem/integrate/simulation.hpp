@@ -86,8 +86,9 @@ public:
     const Ensemble ens_before = ens_;
     {
       const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
-      ens_.half_kick(context(h)); // 1
+      ens_.half_kick(context(h, kick_phase::first)); // 1
     }
+    act_on_particles(h, kick_phase::first);
     const detail::cell_step<T> cs =
         plan_cell_step(ens_before, dt); // 2-3 (throws before any change)
     kick_drift(cs.drift);               // 4-5
@@ -95,10 +96,11 @@ public:
       move_cell(cs.h_new);              // 6
     forces_and_end_kick(cs.drift.kick); // 7-8
     kinetic_fresh_ = ensemble_uses_stress();
+    act_on_particles(h, kick_phase::second);
     {
       const detail::scoped_timer t_ens(timer(&step_timings::ensemble));
-      compute_stress();           // 9
-      ens_.half_kick(context(h)); // 10
+      compute_stress();                               // 9
+      ens_.half_kick(context(h, kick_phase::second)); // 10
     }
     ++steps_;
     time_ += dt;
@@ -151,20 +153,15 @@ public:
     return out;
   }
 
-  /// Give the pairs these histories (every other pair: none), as on a restart: the pair list is
-  /// rebuilt (and the particles sorted, when spatial sorting is on, so that two restarts from
+  /// Give the pairs these histories (every other pair: none), as on a restart: the list is
+  /// rebuilt (the particles sorted first when spatial sorting is on, so that two restarts from
   /// the same state sort alike), the histories are matched by particle id, and the forces and
-  /// stress are recomputed without advancing the springs (history_dt = 0, as LAMMPS's setup
-  /// does on a restart). The springs afterwards are exactly the given ones, also where the
-  /// Coulomb cap of that force pass would have rescaled them. The forces differ from the
-  /// uninterrupted run's only in the damping terms, which see the stored velocities v(t) where
-  /// the running integrator used the half-step ones: a restarted run agrees with it to
-  /// O(gamma dt) in the first step's forces, not bitwise; two restarts from the same state
-  /// agree bitwise. A contact whose pair is not in the rebuilt list (farther apart than the
-  /// cutoff and skin, or of an id no particle has) is dropped. Returns the number of pairs
-  /// holding an active history afterwards. Throws parameter_error("contact_histories") for
-  /// ids a >= b, an id above the largest particle id, or a pair given twice; the simulation is
-  /// then unchanged.
+  /// stress are recomputed without changing the springs (history_dt = 0, as LAMMPS's setup does).
+  /// The damping terms then see v(t), where the running integrator used half-step velocities: a
+  /// restarted run agrees with the uninterrupted one to O(gamma dt), two restarts from the same
+  /// state bitwise. A contact whose pair is not in the rebuilt list is dropped. Returns the number
+  /// of pairs holding an active history. Throws parameter_error("contact_histories") for ids
+  /// a >= b, an id above the largest particle id, or a pair given twice (nothing changed then).
   std::size_t set_contact_histories(const std::vector<id_history<typename Law::history_type>>& h) {
     particle_id max_id = 0;
     for (const auto id : p_.id)
@@ -207,12 +204,13 @@ public:
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const vec3<T> r = cell_.min_image(p_.s[i], p_.s[j]);
-      const T rsum = p_.radius[i] + p_.radius[j];
+      const T rsum = interaction_distance(i, j);
       const T d2 = r.squaredNorm();
       if (d2 >= rsum * rsum)
         continue;
       const T dist = std::sqrt(d2);
-      const contact_geometry<T> g = geometry(i, j, r, dist, l, true);
+      const contact_geometry<T> g =
+          detail::pair_geometry<Law::needs_spin, T>(p_, i, j, r, dist, l, true);
       auto h = hist[k];
       const contact_result<T> c = law_.evaluate(g, h, T(0));
       out.push_back({i, j, g.n, r, c.normal_force});
@@ -307,11 +305,11 @@ public:
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       const std::uint32_t i = pairs[k].i, j = pairs[k].j;
       const vec3<T> r = cell_.min_image(p_.s[i], p_.s[j]);
-      const T rsum = p_.radius[i] + p_.radius[j];
       const T dist = r.norm();
-      if (dist >= rsum)
+      if (dist >= interaction_distance(i, j))
         continue;
-      const contact_geometry<T> g = geometry(i, j, r, dist, mat3<T>::Zero(), false);
+      const contact_geometry<T> g =
+          detail::pair_geometry<Law::needs_spin, T>(p_, i, j, r, dist, mat3<T>::Zero(), false);
       if constexpr (Law::has_history)
         e += law_.energy(g, hist[k]);
       else
@@ -471,6 +469,7 @@ private:
             pairs_.history_data(),
             pairs_.touched_data(),
             parts_.part_of(),
+            reach_beyond_contact(law_),
             cell_.h(),
             ens_.velocity_gradient()};
   }
@@ -496,30 +495,12 @@ private:
 
   void plan_parts() { parts_.plan(pairs_.pairs(), pairs_.rows(), p_.size()); }
 
-  /// Pair geometry and kinematics for the contact law (THEORY.md section 2): r = r_ij (minimum
-  /// image), dist = |r|; v_ij includes the affine term L r_ij when `affine`.
-  GDEM_ALWAYS_INLINE contact_geometry<T> geometry(std::uint32_t i, std::uint32_t j,
-                                                  const vec3<T>& r, T dist, const mat3<T>& l,
-                                                  bool affine) const {
-    contact_geometry<T> g;
-    g.n = r * (T(1) / dist);
-    g.dist = dist;
-    g.ri = p_.radius[i];
-    g.rj = p_.radius[j];
-    g.delta = g.ri + g.rj - dist;
-    g.inv_rsum = T(1) / (g.ri + g.rj);
-    g.meff = p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j]);
-    g.vij = p_.v[i] - p_.v[j];
-    if (affine)
-      g.vij.noalias() += l * r;
-    if constexpr (Law::needs_spin) {
-      g.wi = p_.w[i];
-      g.wj = p_.w[j];
-    } else {
-      g.wi.setZero();
-      g.wj.setZero();
-    }
-    return g;
+  /// The distance within which the pair (i, j) interacts under the law's rule.
+  [[nodiscard]] T interaction_distance(std::uint32_t i, std::uint32_t j) const {
+    T d = p_.radius[i] + p_.radius[j];
+    if constexpr (reaches_beyond_contact<Law>)
+      d += law_.reach_beyond_contact();
+    return d;
   }
 
   void validate() {
@@ -531,6 +512,11 @@ private:
     for (std::size_t i = 0; i < n; ++i)
       detail::require(p_.mass[i] > T(0), "particle.mass", "must be > 0");
     cutoff_ = T(2) * p_.max_radius();
+    if constexpr (reaches_beyond_contact<Law>) {
+      detail::require(law_.reach_beyond_contact() >= T(0), "contact.reach",
+                      "the reach beyond contact must be >= 0");
+      cutoff_ += law_.reach_beyond_contact(); // the neighbour cutoff grows with the law's reach
+    }
     cell_.check_cutoff(cutoff_ + nb_.skin(), "neighbour.cutoff");
     check_time_step(law_, p_, opt_.dt, opt_.max_dt_omega);
   }
@@ -553,10 +539,18 @@ private:
 
   /// The barostat's inputs; 2 KE comes from the end-of-step kick's kinetic tensor while the
   /// velocities are unchanged since (mutable state() access or a new kick clears kinetic_fresh_).
-  ensemble_context<T> context(T h) {
+  ensemble_context<T> context(T h, kick_phase phase) {
     if constexpr (ensemble_uses_stress())
       kinetic2_ = kinetic_fresh_ ? kinetic_.trace() : T(2) * translational_energy();
-    return {cell_, sigma_, kinetic2_, p_.size(), h};
+    return {cell_, sigma_, kinetic2_, p_.size(), h, phase};
+  }
+
+  /// The ensemble's action on the particle momenta (acts_on_particles ensembles only).
+  void act_on_particles(T h, kick_phase phase) {
+    if constexpr (acts_on_particles<Ensemble>) {
+      ens_.act_on_particles(context(h, phase), p_);
+      kinetic_fresh_ = false; // the kick's kinetic sums predate the change
+    }
   }
 
   void compute_stress() {

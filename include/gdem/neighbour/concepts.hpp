@@ -2,17 +2,19 @@
 //
 // A neighbour strategy produces a half list (each unordered pair once, Newton's third law applied
 // by the force loop) of particle index pairs that may touch. `update` is called once per step
-// after the particles moved; it decides whether to rebuild and returns true if it did (the
-// simulation then remaps contact histories by particle id). `force_rebuild` is set after flips and
-// reordering. The list must contain every pair with |r_ij| < contact_cutoff (minimum image); it
-// may contain more (a Verlet skin). A strategy may also provide `note_motion(ds)`: the simulation
-// then calls it before each update with a bound on every particle's reduced displacement since
-// the previous update (strategies with a displacement criterion use it to skip their O(N) test).
-// A strategy may provide `set_threads(unsigned)`: the simulation passes its thread count, and the
-// strategy's output must not depend on it. A strategy may provide `previous_slots()`, returning
-// `const std::vector<std::uint32_t>*`: after an update that rebuilt the list, null or, for each
-// new pair (same orientation), its index in the previous list (UINT32_MAX for a new pair); the
-// simulation then moves contact histories by slot instead of matching particle ids.
+// after the particles moved; it returns true if the list changed (the simulation then carries the
+// contact histories over to the new list). `force_rebuild` is set after flips and reordering.
+//
+// What a strategy yields: every pair with |r_ij| < min(cutoff, R_i + R_j + m) (minimum image),
+// m = max(0, cutoff - 2 max_k R_k). The simulation passes cutoff = 2 max_k R_k + the contact law's
+// reach beyond contact, so that is every pair that interacts. It may list more: all_pairs,
+// linked_cells and verlet_list list every pair within the cutoff (+ skin for the Verlet list, at
+// its build); nested_verlet_list lists only the pairs within min(cutoff, R_i + R_j + m) +
+// inner_skin at its last refiltering, so a pair closer than the cutoff that does not interact
+// need not be listed.
+//
+// Optional capabilities, each a named concept below: motion_bounded (note_motion), threaded_build
+// (set_threads), slot_tracking (previous_slots).
 #pragma once
 
 #include "gdem/core/cell.hpp"

@@ -4,17 +4,19 @@
 //
 // In a dense granular packing most pairs within r_c + skin do not touch (at phi = 0.58 and skin
 // 0.2, about 1.1 touching pairs per particle out of 5.3 listed), and the force loop pays for each
-// of them every step. The inner list keeps the pairs with |r_ij| < min(r_c, R_i + R_j) + s_in
-// (s_in = inner_skin, per-pair radii) taken from the outer list; it is refiltered when the
+// of them every step. The inner list keeps the pairs with |r_ij| < min(r_c, R_i + R_j + m) + s_in
+// (s_in = inner_skin, per-pair radii; m = max(0, r_c - 2 max R), a contact law's reach beyond
+// contact) taken from the outer list; it is refiltered when the
 // displacement criterion of verlet_list.hpp with skin s_in trips, which costs one pass over the
 // outer list (no binning). At that moment the outer list is itself rebuilt if it may miss a pair
 // now closer than r_c + s_in, i.e. when
 //   2 max_i |H_b ds_i| + ||H H_b^-1 - I||_2 (r_c + skin) > skin - s_in
 // (positions and cell since the outer build). Validity: a pair left out of the inner list was at
-// least min(r_c, R_i + R_j) + s_in apart at the filtering, and the inner criterion guarantees that
-// no such pair has come closer than min(r_c, R_i + R_j) since, so every touching pair is listed.
-// The list therefore holds every pair with |r_ij| < min(r_c, R_i + R_j); with r_c >= R_i + R_j (the
-// simulation's cutoff is twice the largest radius) that is every touching pair.
+// least min(r_c, R_i + R_j + m) + s_in apart at the filtering, and the inner criterion guarantees
+// that no such pair has come closer than min(r_c, R_i + R_j + m) since. The list therefore holds
+// every pair with |r_ij| < min(r_c, R_i + R_j + m): with the simulation's cutoff (twice the
+// largest radius plus the law's reach) every interacting pair, and no pair farther apart than
+// that plus s_in.
 //
 // `update` returns true whenever the inner list changes (the simulation then remaps histories);
 // rebuild_count() counts the outer builds (binning), inner_rebuild_count() the refilterings.
@@ -128,6 +130,8 @@ private:
     // test (no branch). Both: 0.4 of the time of a per-pair loop with push_back behind a branch
     // (docs/performance.md item 18). The arithmetic is that of min_image_reduced_wrapped and
     // to_real_fast.
+    // A cutoff above twice the largest radius is a contact law's reach beyond contact.
+    const T beyond = std::max(T(0), cutoff - T(2) * p.max_radius());
     auto keep = [&](std::size_t k0, std::size_t k1, std::vector<std::uint32_t>& o) {
       const std::size_t base = o.size();
       o.resize(base + (k1 - k0));
@@ -146,7 +150,7 @@ private:
           dx -= detail::round_small(dx);
           dy -= detail::round_small(dy);
           dz -= detail::round_small(dz);
-          const T reach = std::min(cutoff, ri + rad[j]) + inner_skin_;
+          const T reach = std::min(cutoff, ri + rad[j] + beyond) + inner_skin_;
           dst[kept] = static_cast<std::uint32_t>(k);
           kept += c.to_real_fast(vec3<T>(dx, dy, dz)).squaredNorm() < reach * reach ? 1 : 0;
         }

@@ -1,21 +1,24 @@
 // gdem/integrate/detail/force_kernel.hpp — the fused force pass over a row range of the pair list.
 //
 // One pass over the rows [r0, r1) of a half list grouped by first index computes forces, torques,
-// the contact virial and the contact counts. For each pair with |r_ij| < R_i + R_j it evaluates the
-// contact law (in lane batches of `batch_size` for a lane_contact_law), adds F to i and -F to j
+// the contact virial and the contact counts. For each pair that interacts under the law's rule
+// (|r_ij| < R_i + R_j + reach_beyond_contact(law); contact/concepts.hpp) it evaluates the contact
+// law (in lane batches of `batch_size` for a lane_contact_law), adds F to i and -F to j
 // when j is in [own0, own1) (otherwise the force on j goes to deferred[part of j]), advances
 // history slot k together with pair k, sums the virial and the counts, and calls finish(i0, i1)
 // once the particles [i0, i1) are complete (rows ordered: every pair i < j).
 //
-// The kernel's rules: a pair touches when d^2 < (R_i + R_j)^2; a vector history is zeroed when its
-// pair opens (touched[k] goes 1 -> 0), and a non-vector history is reset for every pair evaluated
-// apart. It reads and writes only what kernel_view lists, never sees threads, and allocates only
-// when its scratch grows. Each batch runs four passes: distances, gather, law, scatter.
+// The law's rule as the kernel applies it: a pair interacts when d^2 < (R_i + R_j + reach)^2; when
+// history_resets<Law>, a vector history is zeroed when its pair stops interacting (touched[k] goes
+// 1 -> 0) and a non-vector history is reset for every pair evaluated apart. It reads and writes
+// only what kernel_view lists, never sees threads, and allocates only when its scratch grows. Each
+// batch runs four passes: distances, gather, law, scatter.
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
 #include "gdem/contact/history.hpp"
 #include "gdem/core/pair_list.hpp"
+#include "gdem/core/particles.hpp"
 #include "gdem/core/types.hpp"
 #include "gdem/detail/hardware.hpp"
 
@@ -57,9 +60,38 @@ struct kernel_view {
   typename Law::history_type* history;
   std::uint8_t* touched;
   const std::uint32_t* part_of; ///< particle -> force part (read for deferred forces only)
+  T reach;                      ///< the law's reach beyond contact (reaches_beyond_contact only)
   mat3<T> h;
   mat3<T> l;
 };
+
+/// Pair geometry and kinematics for one contact (THEORY.md section 2), as the sampling passes
+/// need it: r = r_ij (minimum image), dist = |r|; v_ij includes the affine term L r_ij when
+/// `affine`; spins only with NeedsSpin.
+template <bool NeedsSpin, scalar T>
+GDEM_ALWAYS_INLINE contact_geometry<T> pair_geometry(const particles<T>& p, std::uint32_t i,
+                                                     std::uint32_t j, const vec3<T>& r, T dist,
+                                                     const mat3<T>& l, bool affine) {
+  contact_geometry<T> g;
+  g.n = r * (T(1) / dist);
+  g.dist = dist;
+  g.ri = p.radius[i];
+  g.rj = p.radius[j];
+  g.delta = g.ri + g.rj - dist;
+  g.inv_rsum = T(1) / (g.ri + g.rj);
+  g.meff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+  g.vij = p.v[i] - p.v[j];
+  if (affine)
+    g.vij.noalias() += l * r;
+  if constexpr (NeedsSpin) {
+    g.wi = p.w[i];
+    g.wj = p.w[j];
+  } else {
+    g.wi.setZero();
+    g.wj.setZero();
+  }
+  return g;
+}
 
 /// Default of the kernel's `finish`: nothing to do when particles' forces are complete.
 struct no_finish {
@@ -224,7 +256,9 @@ private:
       s.rz[m] = rz;
       s.d2[m] = d2;
       s.k[m] = static_cast<std::uint32_t>(k);
-      const T rsum = prad[pi] + prad[pj];
+      T rsum = prad[pi] + prad[pj];
+      if constexpr (reaches_beyond_contact<Law>)
+        rsum += view.reach;
       std::uint32_t touch = d2 < rsum * rsum ? 1u : 0u;
       detail::opaque(touch); // a register value: no branch on the comparison
       if constexpr (Law::has_history) {
@@ -235,12 +269,13 @@ private:
           // branch is predictable (one on `touch` itself is not).
           if (was[k] != touch) [[unlikely]] {
             was[k] = static_cast<std::uint8_t>(touch);
-            if (touch == 0)
+            if (history_resets<Law> && touch == 0)
               hist[k].setZero();
           }
         } else {
           s.h[m] = hist[k];
-          hist[k] = contact_history<Law>::zero();
+          if constexpr (history_resets<Law>)
+            hist[k] = contact_history<Law>::zero();
         }
       }
       m += touch;
@@ -336,7 +371,7 @@ private:
           s.uz[q] = c.uz;
         }
       } else {
-        detail::set_result(c, law.evaluate(detail::geometry_of(c), s.h[q], history_dt));
+        set_result(c, law.evaluate(geometry_of(c), s.h[q], history_dt));
       }
       s.fx[q] = c.fx;
       s.fy[q] = c.fy;
