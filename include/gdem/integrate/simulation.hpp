@@ -70,8 +70,7 @@ public:
     for (auto& x : p_.s)
       x = triclinic_cell<T>::wrap(x);
     force_rebuild_ = true;
-    compute_forces();
-    compute_stress();
+    forces_of_state();
   }
 
   simulation(particles<T> p, triclinic_cell<T> cell, Law law, Ensemble ens, Neighbour nb, T dt)
@@ -229,7 +228,8 @@ public:
     return parts_.blocks();
   }
   [[nodiscard]] const particles<T>& state() const noexcept { return p_; }
-  /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions.
+  /// Mutable access for set-up (velocities, ...). Call `refresh()` after changing positions:
+  /// it recomputes the list, forces and stress of the state without changing the springs.
   [[nodiscard]] particles<T>& state() noexcept {
     kinetic_fresh_ = false;
     forces_zeroed_ = false;
@@ -241,8 +241,7 @@ public:
       x = triclinic_cell<T>::wrap(x);
     force_rebuild_ = true;
     forces_zeroed_ = false;
-    compute_forces();
-    compute_stress();
+    forces_of_state();
   }
   [[nodiscard]] const triclinic_cell<T>& cell() const noexcept { return cell_; }
   /// Make the current cell the reference of the deformation gradient (F = I from now on).
@@ -334,6 +333,19 @@ public:
 
 private:
   using kick_coefficients = detail::kick_coefficients<T>;
+
+  /// Forces, torques and stress of the current state without changing it: the springs are not
+  /// advanced (history_dt = 0) and are afterwards exactly those before, also where that pass's
+  /// Coulomb cap would have rescaled them.
+  void forces_of_state() {
+    const auto h = contact_histories();
+    particle_id max_id = 0;
+    for (const auto id : p_.id)
+      max_id = std::max(max_id, id);
+    compute_forces(T(0));
+    pairs_.restore_given(h, max_id, p_.id);
+    compute_stress();
+  }
 
   /// Steps 2-3 (detail::plan_cell_step); throws simulation_error with the ensemble restored to
   /// `before` (nothing else has changed yet) for a non-finite L or a collapsing cell.
