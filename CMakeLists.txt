@@ -23,14 +23,6 @@ target_compile_features(gdem INTERFACE cxx_std_20)
 target_include_directories(gdem INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                                           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(gdem INTERFACE Eigen3::Eigen Boost::headers)
-# The force loop evaluates contacts in batches that the compiler vectorises only if square roots
-# need not set errno and selects may be computed speculatively (Clang's default; GCC needs
-# -fno-trapping-math). Neither changes any result (IEEE arithmetic, no reassociation); code that
-# reads errno or floating-point exception flags after math calls in the same translation unit is
-# affected. A consumer not using this target gets the same results from scalar code
-# (docs/performance.md).
-target_compile_options(gdem INTERFACE
-  $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-fno-math-errno -fno-trapping-math>)
 set(GDEM_WITH_OPENMP OFF)
 if(GDEM_OPENMP)
   find_package(OpenMP COMPONENTS CXX)
@@ -43,6 +35,14 @@ endif()
 # ---- project-internal build settings (not exported) --------------------------------------------
 add_library(gdem_build_flags INTERFACE)
 target_compile_options(gdem_build_flags INTERFACE -Wall -Wextra -Wpedantic -Werror)
+# The force loop evaluates contacts in batches that the compiler vectorises only if square roots
+# need not set errno and selects may be computed speculatively (Clang's default; GCC needs
+# -fno-trapping-math). Neither changes any result (IEEE arithmetic, no reassociation). gdem::gdem
+# imposes no options on its users: the project's own binaries get these, and a user who wants the
+# vectorised batches passes them too (docs/contact_laws.md); without them the same results come
+# from scalar code.
+target_compile_options(gdem_build_flags INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang,AppleClang>:-fno-math-errno -fno-trapping-math>)
 if(GDEM_SANITIZE AND GDEM_SANITIZE_THREAD)
   message(FATAL_ERROR "GDEM_SANITIZE and GDEM_SANITIZE_THREAD exclude each other: use two build trees")
 endif()

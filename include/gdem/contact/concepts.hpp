@@ -133,7 +133,7 @@ inline constexpr bool history_resets = [] {
 ///   f_t = -kt u - damp_t v_t;  if |f_t| > cap: f_t <- cap f_t/|f_t|, u = -(f_t + damp_t v_t)/kt
 /// (`inv_kt` = 1/kt, or 0 when kt = 0, which then leaves u = 0 when sliding). The sliding test is
 /// written as selects, which the compiler turns into blends in a batch loop (with
-/// -fno-trapping-math, which gdem::gdem sets; see docs/performance.md) and into a branch here.
+/// -fno-trapping-math; see docs/contact_laws.md) and into a branch here.
 /// Writes the history, the total force on i (F_n n + f_t, with c.fn already set) and the torques -l
 /// n x f_t.
 template <scalar T>
