@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# vs_lammps.sh — gdem's shear_throughput side by side with LAMMPS (issue 5 item 3).
+# vs_lammps.sh — gdem's shear_throughput side by side with LAMMPS.
 #
 # Same physics and parameters on both sides: N polydisperse Hookean spheres (d in [0.9, 1.1]),
 # mu_s = 0.3, kn = kt = 1, gamma_n = 0.5/tc, gamma_t = gamma_n/2, dt = 0.02 tc, phi = 0.58,
 # constant-volume simple shear at erate = dv_x/dy = 8.68e-4 (Lees–Edwards), Verlet skin 0.2
-# checked every step. LAMMPS: the anchor decks (shear_const_volume.in to prepare a steady sheared
-# restart, bench.in to time it), 1 rank, newton off, OMP_NUM_THREADS=1. gdem: shear_throughput,
+# checked every step. LAMMPS: the decks in benchmarks/lammps (shear_prepare.in to prepare a steady sheared
+# restart, shear_bench.in to time it), 1 rank, newton off, OMP_NUM_THREADS=1. gdem: shear_throughput,
 # timing the same configuration (by default LAMMPS's restart, converted with write_data and read
 # with --lammps-data; with SAME_STATE=0 its own state, prepared the same way: insertion,
 # frictionless compression, relaxation, strain-3 shear). For each N the two are run alternately REPS times
@@ -17,7 +17,7 @@
 #
 # Environment: NLIST, REPS, ATOMSTEPS, WORK (scratch dir, default /tmp/gdem_vs_lammps; prepared
 # states are kept there and reused), RESULTS (default $WORK/vs_lammps_results.txt),
-# LAMMPS_ANCHORS (default <repo>/../shared/anchors/lammps), GDEM_ARGS (extra shear_throughput
+# LAMMPS_DECKS (default <repo>/benchmarks/lammps), GDEM_ARGS (extra shear_throughput
 # options, e.g. "--neighbour verlet_list" for the single-level list), SAME_STATE (1, the default: gdem times
 # LAMMPS's own prepared configuration, converted by LAMMPS's write_data, instead of its own; the
 # contact histories then start at zero; 0: each code times its own prepared state),
@@ -36,7 +36,7 @@
 set -euo pipefail
 
 ROOT=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
-ANCHORS=${LAMMPS_ANCHORS:-$ROOT/../shared/anchors/lammps}
+DECKS=${LAMMPS_DECKS:-$ROOT/benchmarks/lammps}
 GDEM_BIN=${GDEM_BIN:-$ROOT/build/perf/benchmarks/shear_throughput}
 LMP=${LMP:-lmp}
 read -r -a LMP_PREFIX <<< "${LMP_LAUNCH:-}"
@@ -57,11 +57,11 @@ if ! command -v "$LMP" > /dev/null 2>&1; then
   echo "vs_lammps.sh: '$LMP' not found (Debian: apt-get install lammps); nothing to compare"
   exit 0
 fi
-for f in shear_const_volume.in bench.in; do
-  [ -f "$ANCHORS/$f" ] || { echo "vs_lammps.sh: $ANCHORS/$f missing (set LAMMPS_ANCHORS)" >&2; exit 1; }
+for f in shear_prepare.in shear_bench.in; do
+  [ -f "$DECKS/$f" ] || { echo "vs_lammps.sh: $DECKS/$f missing (set LAMMPS_DECKS)" >&2; exit 1; }
 done
 [ -x "$GDEM_BIN" ] || { echo "vs_lammps.sh: $GDEM_BIN not built (see the header)" >&2; exit 1; }
-ANCHORS=$(cd "$ANCHORS" && pwd)
+DECKS=$(cd "$DECKS" && pwd)
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMP_NUM_THREADS=1
 mkdir -p "$WORK"
 cd "$WORK"
@@ -113,7 +113,7 @@ for N in $NLIST; do
   GSTATE=gdem_state_N$N.txt
   if [ ! -f "$RESTART" ]; then
     echo "# preparing LAMMPS state $RESTART (strain 3) ..."
-    "$LMP" -in "$ANCHORS/shear_const_volume.in" -var N "$N" -var phi $PHI -var erate $ERATE \
+    "$LMP" -in "$DECKS/shear_prepare.in" -var N "$N" -var phi $PHI -var erate $ERATE \
       -var mu_s $MU -var skin $SKIN -var steps $PREPSTEPS -var seed $SEED -var tag prep_N$N \
       -var restartout state_N$N -log prep_N$N.log -screen none
   fi
@@ -136,7 +136,7 @@ for N in $NLIST; do
   cpuratios=()
   for rep in $(seq 1 "$REPS"); do
     run_lammps() {
-      "${LMP_PREFIX[@]}" "$LMP" -in "$ANCHORS/bench.in" -var rfile "$RESTART" -var nsteps "$NSTEPS" \
+      "${LMP_PREFIX[@]}" "$LMP" -in "$DECKS/shear_bench.in" -var rfile "$RESTART" -var nsteps "$NSTEPS" \
         -var erate $ERATE -var skin $SKIN -var newton off -log lammps_N${N}_r$rep.log \
         -screen none < /dev/null > /dev/null
     }
