@@ -95,3 +95,21 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/gdemConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
 install(FILES ${PROJECT_BINARY_DIR}/gdemConfig.cmake ${PROJECT_BINARY_DIR}/gdemConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_DATADIR}/cmake/gdem)
+
+# ---- programs on PATH after install: gdem-study and the drivers it runs --------------------------
+install(PROGRAMS scripts/gdem-study DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(GDEM_BUILD_EXAMPLES)
+  install(TARGETS gdem-run gdem-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+# ---- API reference from the headers: the target `docs` (docs/Doxyfile, warnings are errors) ----
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  add_custom_target(docs
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/docs
+    COMMAND ${CMAKE_COMMAND} -E env GDEM_DOXYGEN_OUT=${PROJECT_BINARY_DIR}/docs
+            GDEM_VERSION=${PROJECT_VERSION} ${DOXYGEN_EXECUTABLE} docs/Doxyfile
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+    COMMENT "API reference: ${PROJECT_BINARY_DIR}/docs/html/index.html"
+    VERBATIM)
+endif()
