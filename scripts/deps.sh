@@ -3,7 +3,7 @@
 #   bash scripts/deps.sh [EXTRA_PACKAGE...]   (e.g. clang libomp-dev for the ThreadSanitizer build)
 set -euo pipefail
 pkgs=(g++ cmake make libeigen3-dev libboost-dev libboost-program-options-dev doctest-dev
-      libbenchmark-dev python3 "$@")
+      libbenchmark-dev python3 python3-matplotlib "$@")
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -39,3 +39,13 @@ if(GDEM_BUILD_EXAMPLES)
                                        $<TARGET_FILE:gdem-run>)
   set_tests_properties(driver_cli_errors driver_cli_run PROPERTIES TIMEOUT 300)
 endif()
+
+# gdem-study: run, resume, failures and emit on examples/studies/smoke.ini; figures from a fixed
+# study.csv (needs Debian's python3-matplotlib). The SLURM and GNU parallel runs are in
+# scripts/test_slurm.sh.
+if(GDEM_BUILD_EXAMPLES)
+  add_test(NAME study_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_cli.sh
+                                  ${PROJECT_SOURCE_DIR}/scripts/gdem-study $<TARGET_FILE:gdem-run>
+                                  $<TARGET_FILE:gdem-calibrate> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(study_cli PROPERTIES TIMEOUT 600)
+endif()

@@ -1,0 +1,111 @@
+#!/usr/bin/env bash
+# gdem-study on examples/studies/smoke.ini: a second run does nothing; a run killed mid-way and
+# rerun finishes every point once with the same study.csv; a bad point fails alone; a changed
+# config of a finished point is refused; the emitted SLURM and GNU parallel files list the points.
+#   study_cli.sh GDEM_STUDY GDEM_RUN GDEM_CALIBRATE SOURCE_DIR
+set -euo pipefail
+study=$1
+export GDEM_RUN=$2 GDEM_CALIBRATE=$3
+src=$4
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+smoke=$src/examples/studies/smoke.ini
+
+# A complete run: three completed points, the table on stdout, study.csv with a row per point.
+"$study" run "$smoke" --out "$work/a" --jobs 2 >"$work/a.out" 2>"$work/a.err" ||
+  { cat "$work/a.err"; fail "first run exit $?"; }
+[ "$(grep -c ',completed,' "$work/a/study.csv")" = 3 ] || fail "study.csv does not hold 3 completed points"
+grep -q "tau0.5" "$work/a.out" || fail "the table does not list tau0.5"
+grep -q "Calibration" "$work/a.out" || fail "no calibration section"
+[ -s "$work/a/calibration.csv" ] && [ -s "$work/a/calibration.json" ] || fail "no calibration files"
+
+# The second run does nothing: no gdem-run started, the same study.csv.
+cp "$work/a/study.csv" "$work/ref.csv"
+logs=$(cat "$work"/a/points/*/gdem-run.log | md5sum)
+"$study" run "$smoke" --out "$work/a" --jobs 2 >/dev/null 2>"$work/a2.err" || fail "second run exit $?"
+grep -q "3 finished, 0 to run" "$work/a2.err" || { cat "$work/a2.err"; fail "second run did not skip"; }
+[ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "second run started gdem-run"
+cmp "$work/ref.csv" "$work/a/study.csv" || fail "second run changed study.csv"
+
+# Killed while the second point runs (one point at a time), then resumed.
+"$study" run "$smoke" --out "$work/b" --jobs 1 >/dev/null 2>"$work/b.err" &
+pid=$!
+for _ in $(seq 600); do
+  [ -s "$work/b/points/tau0.5/run/thermo.csv" ] && break
+  sleep 0.1
+done
+[ -s "$work/b/points/tau0.5/run/thermo.csv" ] || fail "the second point never started"
+child=$(pgrep -P $pid gdem-run || true)
+[ -n "$child" ] || fail "no gdem-run child of gdem-study"
+kill -TERM $pid
+set +e
+wait $pid
+rc=$?
+set -e
+[ $rc = 143 ] || { cat "$work/b.err"; fail "SIGTERM: exit $rc, expected 143"; }
+grep -q "interrupted; rerun" "$work/b.err" || fail "no resume hint after SIGTERM"
+! kill -0 $child 2>/dev/null || fail "gdem-run still running after gdem-study exited"
+[ -s "$work/b/points/tau0.4/run/summary.json" ] || fail "the first point did not finish before the kill"
+[ ! -e "$work/b/points/tau0.6/run/run.json" ] || fail "the third point started before the kill"
+"$study" run "$smoke" --out "$work/b" --jobs 1 >/dev/null 2>"$work/b2.err" || fail "resumed run exit $?"
+grep -q "1 finished, 2 to run" "$work/b2.err" || { cat "$work/b2.err"; fail "resume did not skip the first point"; }
+[ "$(grep -c '^\$ ' "$work/b/points/tau0.4/gdem-run.log")" = 1 ] || fail "the finished point ran twice"
+cmp "$work/ref.csv" "$work/b/study.csv" || fail "the resumed study.csv differs from the uninterrupted one"
+
+# One bad point: the others finish, the error is reported, study.csv holds them all.
+sed -e 's/^tau_over_p = .*/tau_over_p = 0.4, 9, 0.6/' -e 's/^name = .*/name = bad/' "$smoke" >"$work/bad.ini"
+set +e
+"$study" run "$work/bad.ini" --out "$work/c" --jobs 2 >"$work/c.out" 2>"$work/c.err"
+rc=$?
+set -e
+[ $rc = 3 ] || { cat "$work/c.err"; fail "bad point: exit $rc, expected 3"; }
+grep -q "point tau9 failed: .*ensemble.shear_stress_ratio" "$work/c.err" || { cat "$work/c.err"; fail "bad point error not reported"; }
+[ "$(grep -c ',completed,' "$work/c/study.csv")" = 2 ] || fail "study.csv does not hold the 2 good points"
+grep -q '^tau9,failed,.*shear_stress_ratio' "$work/c/study.csv" || fail "study.csv does not record the failure"
+grep -q "tau9 .*failed" "$work/c.out" || fail "the table does not list the failed point"
+set +e
+"$study" run "$work/bad.ini" --out "$work/c" --jobs 2 >/dev/null 2>"$work/c2.err"
+rc=$?
+set -e
+[ $rc = 3 ] && grep -q "2 finished, 0 to run" "$work/c2.err" || fail "a failed point was rerun without --rerun-failed"
+
+# A changed config of a finished point is refused, then accepted with --reconfigure.
+sed -e 's/^steps = .*/steps = 2000/' "$smoke" >"$work/changed.ini"
+set +e
+"$study" run "$work/changed.ini" --out "$work/a" >/dev/null 2>"$work/d.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "finished with another config.*--reconfigure" "$work/d.err" ||
+  { cat "$work/d.err"; fail "changed config not refused (exit $rc)"; }
+cmp "$work/ref.csv" "$work/a/study.csv" || fail "the refused run changed study.csv"
+
+# Bad study files name the key.
+printf '[study]\ntau_over_p = range(0.5, 0.4, 0.1)\n' >"$work/e.ini"
+set +e
+"$study" run "$work/e.ini" --out "$work/e" 2>"$work/e.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "study.tau_over_p" "$work/e.err" || fail "bad range not refused with its key"
+printf '[study]\nfoo = 1\n' >"$work/f.ini"
+set +e
+"$study" run "$work/f.ini" --out "$work/f" 2>"$work/f.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "study.foo: unknown key" "$work/f.err" || fail "unknown key not refused"
+
+# emit: a GNU parallel line and a SLURM array task per point, the same point configs.
+"$study" emit parallel "$smoke" --out "$work/g" >/dev/null
+"$study" emit slurm "$smoke" --out "$work/g" --time 01:00:00 --cpus-per-task 2 --chunk 2 >/dev/null
+[ "$(wc -l <"$work/g/parallel/jobs.txt")" = 3 ] || fail "jobs.txt does not hold 3 lines"
+grep -q "run-point $work/g tau0.6" "$work/g/parallel/jobs.txt" || fail "jobs.txt lacks tau0.6"
+s=$work/g/slurm/study.sbatch
+bash -n "$s" || fail "study.sbatch is not valid bash"
+for k in "--array=0-1" "--time=01:00:00" "--cpus-per-task=2" "--requeue" "--signal=B:TERM@"; do
+  grep -q -- "#SBATCH $k" "$s" || fail "study.sbatch lacks $k"
+done
+grep -q "scontrol requeue" "$s" || fail "study.sbatch does not requeue"
+for n in tau0.4 tau0.5 tau0.6; do
+  cmp "$work/a/points/$n/point.ini" "$work/g/points/$n/point.ini" || fail "$n: emitted config differs"
+done
+echo "study_cli: all checks passed"
