@@ -49,3 +49,6 @@ if(GDEM_BUILD_EXAMPLES)
                                   $<TARGET_FILE:gdem-calibrate> ${PROJECT_SOURCE_DIR})
   set_tests_properties(study_cli PROPERTIES TIMEOUT 600)
 endif()
+add_test(NAME study_plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_plot.sh
+                                 ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_plot PROPERTIES TIMEOUT 120)
