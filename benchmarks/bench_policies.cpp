@@ -1,5 +1,5 @@
 // Micro-benchmarks of every policy on a dense sheared state (phi ~ 0.58, mu_s = 0.3), N = 2000 and
-// 10000 (issue 5 item 1):
+// 10000 (figures in docs/performance.md):
 //   contact laws      ns per contact evaluation, with and without history;
 //   neighbour         list build per particle (linked cells; all-pairs at N = 2000 only) and one
 //                     force pass (traversal) per particle for each strategy;

@@ -1,5 +1,5 @@
 #!/bin/bash
-# Per-particle cost from 1e3 to 1e5 particles (docs/performance.md, "Per-particle cost"): a steady
+# Per-particle cost from 1e3 to 1e5 particles (docs/performance.md, "Current figures"): a steady
 # N = 1000 state tiled 5 x 5 x 4 (1e5) and 5 x 5 x 5 (1.25e5), the same local structure at every
 # size. Every size runs the same STEPS steps in SEGMENTS segments, so the tiles follow the same
 # trajectory and every run does the same work per particle (the mean contact number over the

@@ -1,6 +1,6 @@
-// shear_throughput — macro benchmark (issue 5 item 2): constant-volume simple shear of a dense,
-// frictional, polydisperse packing with the paper's contact parameters, timed over a fixed number
-// of steps, reported in LAMMPS's units (atom-steps/s = N * steps / loop time).
+// shear_throughput — macro benchmark (docs/performance.md): constant-volume simple shear of a
+// dense, frictional, polydisperse packing with the paper's contact parameters, timed over a fixed
+// number of steps, reported in LAMMPS's units (atom-steps/s = N * steps / loop time).
 //
 // Preparation (skipped with --state FILE when FILE exists; written to FILE otherwise), modelled on
 // ../shared/anchors/lammps/shear_const_volume.in: random insertion at phi = 0.1, isotropic

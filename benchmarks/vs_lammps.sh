@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# vs_lammps.sh — gdem's shear_throughput side by side with LAMMPS (issue 5 item 3).
+# vs_lammps.sh — gdem's shear_throughput side by side with LAMMPS (docs/performance.md).
 #
 # Same physics and parameters on both sides: N polydisperse Hookean spheres (d in [0.9, 1.1]),
 # mu_s = 0.3, kn = kt = 1, gamma_n = 0.5/tc, gamma_t = gamma_n/2, dt = 0.02 tc, phi = 0.58,
