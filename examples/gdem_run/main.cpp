@@ -1,6 +1,6 @@
 // gdem-run — run one state point of the paper's study (or a variant) from an INI config.
 //
-//   gdem-run --config examples/02_stress_controlled_flow/stress_controlled.ini
+//   gdem-run --config examples/03_stress_controlled_flow/stress_controlled.ini
 //   gdem-run --config FILE --section.key=value ...   (command-line overrides)
 //   gdem-run --help                                  (every key: unit, default, allowed range)
 //

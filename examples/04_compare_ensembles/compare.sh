@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Example 03 — one state point under three ensembles (THEORY.md section 4).
+# Example 04 with gdem-run — one state point under three ensembles (THEORY.md section 4).
 #
-#   bash examples/03_compare_ensembles/compare.sh [path/to/gdem-run] [N] [steps]
+#   bash examples/04_compare_ensembles/compare.sh [path/to/gdem-run] [N] [steps]
 #
 # 1. constant_stress (the paper): p = 1e-4, tau/p = 0.5 -> steady phi and gamma_dot = |D|.
 # 2. constant_volume at that phi and at the same rate (imposed dv_x/dy = 2 gamma_dot): mu_1 and
