@@ -1,6 +1,25 @@
-# A tiny downstream project: proves that the installed package exports gdem::gdem.
+# A downstream project built against the installed package: find_package(gdem) + gdem::gdem.
+# Besides its own check it builds every numbered example program (examples/NN_topic/main.cpp)
+# that uses nothing but the installed headers: one that includes a local header ("...") or the
+# gdem-run driver is left out.
 cmake_minimum_required(VERSION 3.25)
 project(gdem_downstream LANGUAGES CXX)
 find_package(gdem 0.1 REQUIRED)
 add_executable(downstream_check main.cpp)
 target_link_libraries(downstream_check PRIVATE gdem::gdem)
+
+set(GDEM_EXAMPLES_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../examples"
+    CACHE PATH "folder of the numbered examples to build against the installed package")
+file(GLOB example_sources "${GDEM_EXAMPLES_DIR}/[0-9][0-9]_*/main.cpp")
+foreach(source IN LISTS example_sources)
+  file(READ "${source}" text)
+  if(text MATCHES "#include \"" OR text MATCHES "gdem_run")
+    continue()
+  endif()
+  get_filename_component(dir "${source}" DIRECTORY)
+  get_filename_component(name "${dir}" NAME)
+  add_executable(example_${name} "${source}")
+  target_link_libraries(example_${name} PRIVATE gdem::gdem)
+  list(APPEND built "${name}")
+endforeach()
+message(STATUS "gdem_downstream: examples built against the installed package: ${built}")
