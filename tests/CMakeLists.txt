@@ -4,7 +4,8 @@ find_package(doctest REQUIRED)
 add_library(gdem_test_main OBJECT main.cpp)
 target_link_libraries(gdem_test_main PUBLIC doctest::doctest gdem_build_flags)
 
-# One binary per area; each area's sources are the *.cpp files of its folder.
+# One binary per area; each area's sources are the *.cpp files of its folder. Shared set-ups and
+# the policy type lists every contract test runs over are in support/.
 function(gdem_add_test_area area)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(NOT sources)
@@ -29,6 +30,9 @@ if(NOT GDEM_SANITIZE_THREAD)
 endif()
 gdem_add_test_area(ensemble)
 gdem_add_test_area(measure)
+gdem_add_test_area(io)         # checkpoints and restarts
+gdem_add_test_area(numeric)    # convergence orders, conservation, closed-form cases
+gdem_add_test_area(regression) # one file per fixed bug, named by what broke
 gdem_add_test_area(driver)
 
 # gdem-run command-line behaviour (needs the examples).

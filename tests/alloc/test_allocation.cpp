@@ -6,7 +6,7 @@
 //    aligned forms, forwarded to glibc's __libc_* entry points), which also sees what
 //    Eigen::aligned_allocator (the particle arrays) and the OpenMP runtime allocate;
 //  - otherwise (sanitizer builds, other C libraries), at the level of the global operator new.
-#include "core/support.hpp"
+#include "support/support.hpp"
 
 #include <gdem/contact/hertz_mindlin.hpp>
 #include <gdem/contact/hooke.hpp>

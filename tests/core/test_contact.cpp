@@ -1,218 +1,22 @@
-// Contact laws and the production step on binary collisions (THEORY.md sections 1-2):
-// head-on collisions against the damped-oscillator solution and a Boost.odeint reference,
-// convergence orders, Coulomb friction (cap, sticking, sliding), angular momentum, Hertz–Mindlin
-// and frictionless basics.
-#include "support.hpp"
+// Contact laws on binary collisions (docs/theory.md §2): Coulomb friction (cap, sticking,
+// sliding), lever arms, Hertz–Mindlin and frictionless basics.
+#include "support/collision.hpp"
+#include "support/type_lists.hpp"
 
 #include <gdem/contact/frictionless.hpp>
 #include <gdem/contact/hertz_mindlin.hpp>
 #include <gdem/contact/hooke.hpp>
-#include <gdem/integrate/odeint_adaptor.hpp>
 #include <gdem/measure/collision.hpp>
 
-#include <boost/numeric/odeint.hpp>
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 using namespace gdem_test;
-namespace odeint = boost::numeric::odeint;
 using std::numbers::pi;
-
-namespace {
-
-/// Closed-form head-on collision of the linear spring-dashpot (THEORY.md section 1): two spheres
-/// with effective mass me approach at relative speed v0 from a gap g. The overlap obeys
-/// delta'' + gamma_n delta' + (kn/me) delta = 0 while delta > 0 and is free flight otherwise.
-struct damped_collision {
-  double kn, me, gamma_n, v0, gap;
-  [[nodiscard]] double omega_d() const { return std::sqrt(kn / me - 0.25 * gamma_n * gamma_n); }
-  [[nodiscard]] double t_in() const { return gap / v0; }
-  [[nodiscard]] double contact_time() const { return pi / omega_d(); }
-  [[nodiscard]] double restitution() const { return std::exp(-0.5 * gamma_n * contact_time()); }
-  /// Largest overlap, where delta' = 0: tan(omega_d tau) = 2 omega_d / gamma_n.
-  [[nodiscard]] double max_overlap() const {
-    const double w = omega_d(), tau = std::atan2(2.0 * w, gamma_n) / w;
-    return v0 / w * std::exp(-0.5 * gamma_n * tau) * std::sin(w * tau);
-  }
-  /// Overlap and its rate at time t.
-  [[nodiscard]] std::pair<double, double> overlap(double t) const {
-    const double tau = t - t_in();
-    if (tau <= 0)
-      return {-gap + v0 * t, v0};
-    if (tau >= contact_time())
-      return {-restitution() * v0 * (tau - contact_time()), -restitution() * v0};
-    const double w = omega_d(), decay = std::exp(-0.5 * gamma_n * tau);
-    return {v0 / w * decay * std::sin(w * tau),
-            v0 * decay * (std::cos(w * tau) - 0.5 * gamma_n / w * std::sin(w * tau))};
-  }
-};
-
-/// Least-squares slope of log(err) against log(dt).
-double fitted_order(const std::vector<double>& dt, const std::vector<double>& err) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  const auto n = static_cast<double>(dt.size());
-  for (std::size_t k = 0; k < dt.size(); ++k) {
-    const double x = std::log(dt[k]), y = std::log(err[k]);
-    sx += x, sy += y, sxx += x * x, sxy += x * y;
-  }
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
-}
-
-/// The paper's Hooke law (kt = kn, gamma_t = gamma_n / 2, mu_s = 0.3) with a given gamma_n tc.
-gdem::hooke<double> paper_law(double gamma_n_tc) {
-  return gdem::hooke<double>(
-      gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.3, 1.0, 1.0, gamma_n_tc)));
-}
-
-/// Head-on collision of two mean spheres (m = 1, me = 1/2) with the paper's parameters.
-gdem::collision_result<double> head_on(double gamma_n_tc, double dt_over_tc, double v0 = 0.01) {
-  const auto cal = gdem::calibrate_hooke<double>(0.3, 1.0, 1.0, gamma_n_tc, 1.0, 0.5, dt_over_tc);
-  auto sim =
-      two_spheres(paper_law(gamma_n_tc), cal.dt, vec3(1.0 + 0.3 * v0, 0, 0), vec3(-v0, 0, 0));
-  return gdem::measure_collision(sim);
-}
-
-} // namespace
-
-TEST_CASE("calibration reproduces THEORY.md section 1 numbers") {
-  const auto cal = gdem::calibrate_hooke<double>();
-  // tc = pi / sqrt(kn/me - gamma_n^2/4) with me = 1/2 and gamma_n tc = 1/2.
-  CHECK(cal.tc == doctest::Approx(std::sqrt((pi * pi + 1.0 / 16.0) * 0.5)).epsilon(1e-14));
-  CHECK(cal.tc == doctest::Approx(2.228464).epsilon(1e-6));
-  CHECK(cal.gamma_n == doctest::Approx(0.224370).epsilon(1e-5));
-  CHECK(cal.gamma_n * cal.tc == doctest::Approx(0.5).epsilon(1e-14));
-  CHECK(cal.gamma_t == doctest::Approx(0.5 * cal.gamma_n).epsilon(1e-14));
-  CHECK(cal.dt == doctest::Approx(0.0445693).epsilon(1e-5));
-  CHECK(cal.e_n == doctest::Approx(0.778801).epsilon(1e-6));
-  const damped_collision ref{1.0, 0.5, cal.gamma_n, 1.0, 0.0};
-  CHECK(ref.contact_time() == doctest::Approx(cal.tc).epsilon(1e-13));
-  CHECK(ref.restitution() == doctest::Approx(cal.e_n).epsilon(1e-13));
-}
-
-TEST_CASE("head-on collision: contact time and restitution of the paper's law") {
-  const double tc = 2.2285, e_n = 0.7788; // THEORY.md section 1
-  for (const auto& [dt_over_tc_, tol] : {std::pair{0.02, 0.01}, std::pair{0.01, 0.005}}) {
-    const double dt_over_tc = dt_over_tc_; // a plain local: INFO's lambda captures it
-    for (double v0 : {1e-3, 0.01, 0.1}) {  // the linear law's tc and e_n do not depend on speed
-      const auto res = head_on(0.5, dt_over_tc, v0);
-      INFO("dt/tc = ", dt_over_tc, ", v0 = ", v0, ": contact time ", res.contact_time,
-           ", restitution ", res.restitution);
-      REQUIRE(res.completed);
-      CHECK(std::abs(res.contact_time / tc - 1.0) < tol);
-      CHECK(std::abs(res.restitution / e_n - 1.0) < tol);
-      // Measured (v0 = 0.01): errors -0.27 % / -0.18 % at 0.02 tc, -0.13 % / -0.10 % at 0.01 tc.
-      const damped_collision exact{1.0, 0.5, 0.5 / tc, v0, 0.0};
-      CHECK(std::abs(res.max_overlap / exact.max_overlap() - 1.0) < tol);
-    }
-  }
-}
-
-TEST_CASE("head-on collision: first order in dt with damping, second order without") {
-  // Damping uses the half-step velocities, so the damped collision converges at first order; the
-  // conservative step is time reversible and second order (THEORY.md section 4, "Integrator").
-  const std::vector<double> dts{0.04, 0.02, 0.01, 0.005, 0.0025};
-  for (double g : {0.5, 0.0}) {
-    const damped_collision exact{1.0, 0.5, g / gdem::calibrate_hooke<double>(0.3, 1, 1, g).tc, 0.01,
-                                 0.0};
-    std::vector<double> err_tc, err_e;
-    for (double f : dts) {
-      const auto res = head_on(g, f);
-      REQUIRE(res.completed);
-      err_tc.push_back(std::abs(res.contact_time / exact.contact_time() - 1.0));
-      err_e.push_back(std::abs(res.restitution / exact.restitution() - 1.0));
-    }
-    const double expected = g > 0 ? 1.0 : 2.0;
-    for (std::size_t k = 1; k < dts.size(); ++k) {
-      const double order = std::log2(err_tc[k - 1] / err_tc[k]);
-      INFO("gamma_n tc = ", g, ", dt/tc = ", dts[k], ": contact-time error ", err_tc[k], ", order ",
-           order);
-      CHECK(std::abs(order - expected) < 0.15); // measured 1.01-1.10 damped, 2.000 undamped
-    }
-    if (g > 0) {
-      const double order_e = fitted_order(dts, err_e);
-      INFO("restitution errors ", err_e[0], " ... ", err_e.back(), ", fitted order ", order_e);
-      CHECK(std::abs(order_e - 1.0) < 0.15); // measured 1.06
-    } else {
-      // Undamped: the restitution is 1 up to O(dt^2) (no first-order loss; measured <= 0.02 dt^2).
-      for (std::size_t k = 0; k < dts.size(); ++k)
-        CHECK(err_e[k] < 0.1 * dts[k] * dts[k]);
-    }
-  }
-}
-
-TEST_CASE("velocity Verlet agrees with a Boost.odeint dopri5 solution of the two-body problem") {
-  // The same two-body equations (the production force kernel, through gdem::odeint_system) are
-  // integrated by runge_kutta_dopri5 at 1e-12 tolerances; the reference itself is checked against
-  // the closed-form solution, then the production step is compared with it along the trajectory.
-  // Stated accuracy at dt = 0.02 tc: max trajectory error of the separation <= 5e-3 v0 tc and of
-  // the relative velocity <= 1e-2 v0 (damped), <= 5e-4 v0 tc and <= 1e-3 v0 (undamped); the
-  // errors fall at first (damped) and second (undamped) order as dt is halved.
-  const double v0 = 0.01;
-  for (double g : {0.5, 0.0}) {
-    const auto cal = gdem::calibrate_hooke<double>(0.3, 1.0, 1.0, g, 1.0, 0.5, 0.02);
-    const damped_collision exact{1.0, 0.5, cal.gamma_n, v0, 0.3 * v0};
-    const auto law = paper_law(g);
-    const double t_end = 2.0 * cal.tc; // the collision ends at 0.3 + tc
-    const int samples = 50;
-
-    auto ref_sim = two_spheres(law, cal.dt, vec3(1.0 + exact.gap, 0, 0), vec3(-v0, 0, 0));
-    gdem::odeint_system<decltype(ref_sim)> system(ref_sim);
-    auto x = system.pack();
-    std::vector<double> times, ref_sep, ref_vel;
-    for (int k = 0; k <= samples; ++k)
-      times.push_back(t_end * k / samples);
-    odeint::integrate_times(
-        odeint::make_controlled(1e-12, 1e-12, odeint::runge_kutta_dopri5<std::vector<double>>{}),
-        system, x, times.begin(), times.end(), 1e-3, [&](const std::vector<double>& s, double) {
-          ref_sep.push_back(s[0] - s[3]); // x = [r_1 | r_2 | v_1 | v_2 | w_1 | w_2]
-          ref_vel.push_back(s[6] - s[9]);
-        });
-    REQUIRE(ref_sep.size() == times.size());
-    double ref_err = 0;
-    for (std::size_t k = 0; k < times.size(); ++k) {
-      const auto [delta, rate] = exact.overlap(times[k]);
-      ref_err = std::max(ref_err, std::abs(ref_sep[k] - (1.0 - delta)) / (v0 * cal.tc));
-      ref_err = std::max(ref_err, std::abs(ref_vel[k] + rate) / v0);
-    }
-    INFO("gamma_n tc = ", g, ": dopri5 vs closed form ", ref_err);
-    CHECK(ref_err < 1e-7); // measured 1.3e-8 (damped), 8.8e-9 (undamped)
-
-    std::vector<double> dts, err_sep, err_vel;
-    for (int per_tc : {25, 50, 100, 200, 400}) {
-      const double dt = cal.tc / per_tc;
-      auto sim = two_spheres(law, dt, vec3(1.0 + exact.gap, 0, 0), vec3(-v0, 0, 0));
-      const int per_sample = 2 * per_tc / samples;
-      double es = 0, ev = 0;
-      for (int k = 1; k <= samples; ++k) {
-        sim.run(static_cast<std::uint64_t>(per_sample));
-        CHECK(sim.time() == doctest::Approx(times[static_cast<std::size_t>(k)]).epsilon(1e-12));
-        const auto& p = sim.state();
-        es = std::max(es, std::abs(branch(sim)[0] - ref_sep[static_cast<std::size_t>(k)]));
-        ev = std::max(ev, std::abs(p.v[0][0] - p.v[1][0] - ref_vel[static_cast<std::size_t>(k)]));
-      }
-      dts.push_back(dt);
-      err_sep.push_back(es / (v0 * cal.tc));
-      err_vel.push_back(ev / v0);
-    }
-    const double order_sep = fitted_order(dts, err_sep), order_vel = fitted_order(dts, err_vel);
-    INFO("dt = 0.02 tc: separation error ", err_sep[1], " v0 tc, velocity error ", err_vel[1],
-         " v0; fitted orders ", order_sep, " / ", order_vel);
-    if (g > 0) {
-      CHECK(err_sep[1] < 5e-3); // measured 2.3e-3
-      CHECK(err_vel[1] < 1e-2); // measured 3.7e-3
-      CHECK(std::abs(order_sep - 1.0) < 0.2);
-      CHECK(std::abs(order_vel - 1.0) < 0.2);
-    } else {
-      CHECK(err_sep[1] < 5e-4); // measured 1.7e-4
-      CHECK(err_vel[1] < 1e-3); // measured 3.7e-4
-      CHECK(std::abs(order_sep - 2.0) < 0.2);
-      CHECK(std::abs(order_vel - 2.0) < 0.3);
-    }
-  }
-}
 
 // ---- friction
 // ------------------------------------------------------------------------------------
@@ -317,25 +121,6 @@ TEST_CASE("tangential force and torques from spin follow the lever arms") {
 }
 
 namespace {
-template <class Law>
-Law friction_law(double mu_s, double damping);
-
-template <>
-gdem::hooke<double> friction_law(double mu_s, double damping) {
-  auto c = gdem::calibrate_hooke<double>(mu_s, 1.0, 1.0, damping);
-  return gdem::hooke<double>(gdem::to_hooke_params(c));
-}
-template <>
-gdem::hertz_mindlin<double> friction_law(double mu_s, double damping) {
-  gdem::hertz_mindlin<double>::params p;
-  p.kn = 4.0; // stiffer, so that a collision takes a few tc of the Hooke law
-  p.kt = 4.0;
-  p.gamma_n = damping;
-  p.gamma_t = 0.5 * damping;
-  p.mu_s = mu_s;
-  return gdem::hertz_mindlin<double>(p);
-}
-
 /// Run an oblique collision to separation; for every step in contact, check the Coulomb cap and
 /// count the steps at the cap. Returns {steps in contact, steps at the cap}.
 template <class Sim>
@@ -367,8 +152,8 @@ std::pair<int, int> oblique_collision_checks(Sim& sim, double mu_s) {
 }
 } // namespace
 
-TEST_CASE_TEMPLATE("oblique collisions with friction: |f_t| <= mu_s |F_n| at every step", Law,
-                   gdem::hooke<double>, gdem::hertz_mindlin<double>) {
+TEST_CASE_TEMPLATE_DEFINE("oblique collisions with friction: |f_t| <= mu_s |F_n| at every step",
+                          Law, oblique_friction) {
   std::mt19937_64 gen(42);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int contact_steps = 0, cap_steps = 0;
@@ -393,6 +178,7 @@ TEST_CASE_TEMPLATE("oblique collisions with friction: |f_t| <= mu_s |F_n| at eve
   CHECK(cap_steps > contact_steps / 10);
   CHECK(cap_steps < contact_steps * 9 / 10);
 }
+TEST_CASE_TEMPLATE_APPLY(oblique_friction, gdem_test::frictional_laws);
 
 TEST_CASE("oblique collision, gross sliding: tangential impulse is mu_s times the normal one") {
   // Elastic normal law (e_n = 1) and a tangential speed above the sticking limit: the contact
@@ -455,42 +241,6 @@ TEST_CASE("oblique collision, sticking: the tangential spring oscillates at sqrt
   CHECK(std::abs(slip / (0.2 * vn) - std::cos(pi * std::sqrt(3.5))) < 2e-3);
 }
 
-TEST_CASE_TEMPLATE("isolated pair: total angular momentum is conserved to round-off", Law,
-                   gdem::hooke<double>, gdem::hertz_mindlin<double>) {
-  // With the proportional lever arms l_i + l_j = |r_ij| the spin torques cancel the orbital
-  // torque r_ij x f_t exactly, kick by kick (THEORY.md section 2).
-  std::mt19937_64 gen(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int trial = 0; trial < 10; ++trial) {
-    const double d1 = 1.0 + 0.1 * u(gen), d2 = 1.0 + 0.1 * u(gen);
-    const vec3 n = vec3(u(gen), u(gen), u(gen)).normalized();
-    const vec3 vrel = -0.05 * n + 0.04 * vec3(u(gen), u(gen), u(gen));
-    const vec3 w1 = 0.1 * vec3(u(gen), u(gen), u(gen)), w2 = 0.1 * vec3(u(gen), u(gen), u(gen));
-    auto sim = two_spheres(friction_law<Law>(trial % 2 ? 0.3 : 1.0, 0.5), 0.02,
-                           (0.5 * (d1 + d2) + 0.01) * n, vrel, d1, d2, w1, w2);
-    const vec3 l0 = pair_angular_momentum(sim);
-    const vec3 p0 = sim.momentum();
-    const auto& p = sim.state();
-    const double scale = sim.state().mass[0] * vrel.norm() * d1 + p.inertia[0] * w1.norm() +
-                         p.inertia[1] * w2.norm();
-    double worst = 0;
-    int contact_steps = 0;
-    for (int k = 0; k < 600; ++k) {
-      sim.step();
-      contact_steps += sim.contact_count() > 0 ? 1 : 0;
-      worst = std::max(worst, (pair_angular_momentum(sim) - l0).norm() / scale);
-      CHECK((sim.momentum() - p0).norm() < 1e-15 * scale);
-    }
-    INFO("max |dL| / L = ", worst, " over ", contact_steps, " contact steps");
-    CHECK(contact_steps > 10);
-    // Round-off accumulates over the steps (positions are stored as reduced coordinates of a cell
-    // 20 wide); measured <= 2.4e-13, against ~1e-4 with the l = R lever arms (next test).
-    CHECK(worst < 1e-12);
-    // The spins really changed: the test is not vacuous.
-    CHECK((p.w[0] - w1).norm() > 1e-3 * w1.norm());
-  }
-}
-
 TEST_CASE("LAMMPS lever arms (l = R) conserve angular momentum only to O(delta/d)") {
   const auto cal = gdem::calibrate_hooke<double>(0.3);
   const vec3 n = vec3(0.3, 0.4, 0.9).normalized();
@@ -549,8 +299,8 @@ TEST_CASE("Hertz head-on elastic collision: contact time 2.94 delta_max / v0") {
   }
 }
 
-TEST_CASE_TEMPLATE("the elastic normal force is minus the derivative of the contact energy", Law,
-                   gdem::hooke<double>, gdem::hertz_mindlin<double>, gdem::frictionless<double>) {
+TEST_CASE_TEMPLATE_DEFINE("the elastic normal force is minus the derivative of the contact energy",
+                          Law, elastic_force_gradient) {
   const Law law{};
   gdem::contact_geometry<double> g{};
   g.n = vec3(0, 1, 0);
@@ -577,6 +327,7 @@ TEST_CASE_TEMPLATE("the elastic normal force is minus the derivative of the cont
     CHECK(c.normal_force > 0.0);
   }
 }
+TEST_CASE_TEMPLATE_APPLY(elastic_force_gradient, gdem_test::all_laws);
 
 TEST_CASE("Hertz–Mindlin scales every coefficient by sqrt(delta R_eff)") {
   gdem::hertz_mindlin<double>::params hp;

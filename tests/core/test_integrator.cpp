@@ -1,6 +1,6 @@
-// The production step on many-particle systems (THEORY.md sections 3-4): NVE conservation in an
-// elastic dense packing, flips that change nothing physical, particle reordering.
-#include "support.hpp"
+// The production step on many-particle systems (THEORY.md sections 3-4): the frictionless limit
+// of the history law, flips that change nothing physical, particle reordering.
+#include "support/support.hpp"
 
 #include <gdem/contact/frictionless.hpp>
 #include <gdem/contact/hertz_mindlin.hpp>
@@ -18,91 +18,6 @@
 using namespace gdem_test;
 
 namespace {
-
-/// A jammed elastic packing in mechanical equilibrium: random insertion at phi = 0.3, affine
-/// compression to phi = 0.68 (above frictionless jamming, ~0.64), then relaxed with the FIRE
-/// minimiser (Bitzek et al. 2006) driven by the production step (frictionless Hooke) until every
-/// force is below 1e-6 kn a (typical contact forces ~1e-2). Computed once and shared.
-const std::pair<gdem::particles<double>, gdem::triclinic_cell<double>>& jammed_packing() {
-  static const auto packing = [] {
-    dense_options o;
-    o.n = 200;
-    o.phi = 0.68;
-    o.v = 0.0;
-    o.seed = 18;
-    auto [p, cell] = dense_packing(o);
-    const auto cal = gdem::calibrate_hooke<double>(0.0, 1.0, 1.0, 0.0);
-    // A minimiser may take longer steps than the dynamics: 4 x 0.02 tc (dt omega_max = 0.3).
-    gdem::simulation relax(p, cell, gdem::frictionless<double>({1.0, 0.0}),
-                           gdem::fixed_cell<double>{}, gdem::verlet_list<double>(0.3),
-                           4.0 * cal.dt);
-    double alpha = 0.1, fmax = 1.0;
-    int uphill_free = 0;
-    for (int k = 0; k < 30000 && fmax > 1e-6; ++k) {
-      relax.step();
-      auto& s = relax.state();
-      double power = 0, v2 = 0, f2 = 0;
-      fmax = 0;
-      for (std::size_t i = 0; i < s.size(); ++i) {
-        power += s.f[i].dot(s.v[i]);
-        v2 += s.v[i].squaredNorm();
-        f2 += s.f[i].squaredNorm();
-        fmax = std::max(fmax, s.f[i].norm());
-      }
-      if (power <= 0) { // going uphill: stop
-        for (auto& v : s.v)
-          v.setZero();
-        alpha = 0.1;
-        uphill_free = 0;
-      } else { // steer the velocity towards the force
-        const double ratio = std::sqrt(v2 / f2);
-        for (std::size_t i = 0; i < s.size(); ++i)
-          s.v[i] = (1 - alpha) * s.v[i] + alpha * ratio * s.f[i];
-        if (++uphill_free > 5)
-          alpha *= 0.99;
-      }
-    }
-    REQUIRE(fmax <= 1e-6);
-    return std::pair{relax.state(), cell};
-  }();
-  return packing;
-}
-
-template <class Law>
-Law elastic_law();
-template <>
-gdem::frictionless<double> elastic_law() {
-  return gdem::frictionless<double>({1.0, 0.0});
-}
-template <>
-gdem::hooke<double> elastic_law() {
-  return gdem::hooke<double>(
-      gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.0, 1.0, 1.0, 0.0, 1.0, 0.0)));
-}
-template <>
-gdem::hertz_mindlin<double> elastic_law() {
-  gdem::hertz_mindlin<double>::params p; // kn = kt = 1, no damping, mu_s = 0
-  return gdem::hertz_mindlin<double>(p);
-}
-
-/// Touching pairs (overlap > 0) by id.
-template <class Sim>
-std::set<id_pair> touching_pairs(const Sim& sim) {
-  std::set<id_pair> out;
-  const auto& p = sim.state();
-  for (const auto& [i, j] : sim.pairs())
-    if (sim.cell().min_image(p.s[i], p.s[j]).norm() < p.radius[i] + p.radius[j])
-      out.insert(std::minmax(p.id[i], p.id[j]));
-  return out;
-}
-
-double momentum_scale(const gdem::particles<double>& p) {
-  double s = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    s += p.mass[i] * p.v[i].norm();
-  return s;
-}
-
 /// Largest distance between the same particles of two simulations of the same lattice (which
 /// may be described by different, flipped cells), modulo lattice vectors.
 template <class SimA, class SimB>
@@ -162,70 +77,6 @@ void check_same_physics(const SimA& a, const SimB& b, double tol) {
 }
 
 } // namespace
-
-TEST_CASE_TEMPLATE("elastic dense packing in NVE: energy drift < 1e-4 over 1e4 steps, momentum "
-                   "conserved to round-off",
-                   Law, gdem::hooke<double>, gdem::hertz_mindlin<double>) {
-  // No damping, no friction, dt = 0.02 tc (THEORY.md section 1). Random velocities (and spins)
-  // of scale 0.005 sqrt(kn a^2/m) on the jammed packing (Hooke: initial kinetic energy 1/8 of
-  // the total); contacts still open and close. Drift: the change of the energy averaged over the
-  // first and the last tenth of the run, relative to E0 (the bounded O(dt^2) oscillation of
-  // velocity Verlet averages out; its amplitude is checked separately).
-  auto p = jammed_packing().first;
-  const auto& cell = jammed_packing().second;
-  std::mt19937_64 g(123);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.v[i] = 0.005 * vec3(gauss(g), gauss(g), gauss(g));
-    p.w[i] = 0.01 * vec3(gauss(g), gauss(g), gauss(g));
-  }
-  const double dt = gdem::calibrate_hooke<double>(0.0).dt;
-  gdem::simulation sim(p, cell, elastic_law<Law>(), gdem::fixed_cell<double>{},
-                       gdem::verlet_list<double>(0.3), dt);
-  const double e0 = sim.energy(), k0 = sim.translational_energy() + sim.rotational_energy();
-  const double kt0 = sim.translational_energy();
-  const auto contacts0 = touching_pairs(sim);
-  const vec3 p0 = sim.momentum();
-  const double pscale = momentum_scale(sim.state());
-  // The paper's law runs the 1e4 steps; Hertz–Mindlin, an extra check, runs 2500 (to keep
-  // the sanitizer build fast) against the same bound.
-  const int steps = std::same_as<Law, gdem::hooke<double>> ? 10000 : 2500;
-  const int window = steps / 10, sample = 5; // energy every 5 steps
-  double max_dev = 0, e_first = 0, e_last = 0, kt_last = 0, dp = 0;
-  for (int k = 1; k <= steps; ++k) {
-    sim.step();
-    if (k % sample != 0)
-      continue;
-    const double e = sim.energy();
-    max_dev = std::max(max_dev, std::abs(e / e0 - 1.0));
-    if (k <= window)
-      e_first += e * sample / window;
-    if (k > steps - window) {
-      e_last += e * sample / window;
-      kt_last += sim.translational_energy() * sample / window;
-    }
-    dp = std::max(dp, (sim.momentum() - p0).norm());
-  }
-  const double drift = std::abs(e_last - e_first) / e0;
-  const auto contacts1 = touching_pairs(sim);
-  std::size_t changed = 0;
-  for (const auto& c : contacts0)
-    changed += contacts1.count(c) ? 0 : 1;
-  for (const auto& c : contacts1)
-    changed += contacts0.count(c) ? 0 : 1;
-  INFO(std::string(Law::name), ": E0 = ", e0, " (kinetic ", k0, "), drift ", drift, ", end-to-end ",
-       std::abs(sim.energy() / e0 - 1.0), ", max deviation ", max_dev, ", |dP| ", dp,
-       " of sum m|v| ", pscale, ", contacts ", sim.contact_count(), " (", changed,
-       " opened or closed), <K_trans> at the end / K_trans(0) = ", kt_last / kt0);
-  CHECK(sim.contact_count() > 2 * sim.state().size()); // dense: coordination > 4
-  CHECK(drift < 1e-4);
-  CHECK(max_dev < 1e-3); // bounded fluctuation
-  CHECK(dp < 1e-13 * pscale);
-  // Not frozen: energy is exchanged between kinetic and elastic (equipartition would halve the
-  // kinetic energy of a harmonic solid) and the contact network changes.
-  CHECK(std::abs(kt_last / kt0 - 1.0) > 0.2);
-  CHECK(changed > 10);
-}
 
 TEST_CASE("frictionless Hooke and the history law with mu_s = 0 give the same dynamics") {
   // The NVE test above runs the history law; its frictionless limit must be the no-history law
@@ -347,69 +198,4 @@ TEST_CASE("reordering particles changes no force and keeps contact histories") {
   }
   check_same_physics(a, b, 1e-10);
   CHECK(max_separation(a, b) < 1e-12);
-}
-
-namespace {
-/// Pairs of the list that are apart (by a margin above round-off) but keep a spring.
-template <class Sim>
-std::size_t springs_of_pairs_apart(const Sim& sim, std::set<id_pair>& with_spring,
-                                   std::size_t& opened) {
-  const auto& p = sim.state();
-  const auto& pairs = sim.pairs();
-  const auto& h = sim.history().values();
-  REQUIRE(h.size() == pairs.size());
-  std::size_t bad = 0;
-  std::set<id_pair> now;
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const auto i = pairs[k].i, j = pairs[k].j;
-    const double d = sim.cell().min_image(p.s[i], p.s[j]).norm();
-    const double rsum = p.radius[i] + p.radius[j];
-    const id_pair ids = std::minmax(p.id[i], p.id[j]);
-    if (d > rsum * (1 + 1e-12)) {
-      bad += h[k] != vec3::Zero() ? 1 : 0;
-      opened += with_spring.count(ids);
-    } else if (h[k] != vec3::Zero()) {
-      now.insert(ids);
-    }
-  }
-  with_spring.swap(now);
-  return bad;
-}
-} // namespace
-
-TEST_CASE_TEMPLATE("a spring resets when its contact opens: through refilterings, rebuilds, "
-                   "sorts and threads",
-                   S, gdem::nested_verlet_list<double>, gdem::verlet_list<double>) {
-  // The force loop zeroes a spring only when its pair was touching at its last evaluation and
-  // is apart now (simulation::touched_); every path that changes the list or the histories must
-  // keep that record right. After every step, no listed pair that is apart may keep a spring,
-  // while many contacts open (and others close) in a sheared dense packing.
-  auto [p, c] = dense_packing({.n = 1500, .phi = 0.6, .seed = 5, .v = 0.03, .w = 0.03});
-  const auto cal = gdem::calibrate_hooke<double>(0.3);
-  for (const unsigned threads : {1u, 2u}) {
-    CAPTURE(threads);
-    gdem::step_options<double> o;
-    o.dt = cal.dt;
-    o.threads = threads;
-    o.sort_every = 2;
-    S nb = [] {
-      if constexpr (std::same_as<S, gdem::nested_verlet_list<double>>)
-        return S(0.2, 0.02);
-      else
-        return S(0.2);
-    }();
-    gdem::simulation sim(p, c, gdem::hooke<double>(gdem::to_hooke_params(cal)),
-                         gdem::constant_volume<double>(0.05), nb, o);
-    std::set<id_pair> with_spring;
-    std::size_t opened = 0, bad = 0;
-    const std::size_t builds0 = sim.neighbour().rebuild_count();
-    for (int k = 0; k < 300; ++k) {
-      sim.step();
-      bad += springs_of_pairs_apart(sim, with_spring, opened);
-    }
-    CHECK(bad == 0);
-    CHECK(opened > 100);                                   // contacts did open
-    CHECK(with_spring.size() > 500);                       // and springs are kept
-    CHECK(sim.neighbour().rebuild_count() - builds0 >= 2); // with list rebuilds and sorts
-  }
 }

@@ -1,7 +1,8 @@
 // Neighbour strategies (DESIGN.md; THEORY.md section 3): every strategy finds exactly the pairs
 // an explicit image search finds, in tilted cells and after flips; the Verlet list never misses a
 // contact while particles move and the cell deforms, and rebuilds when its criterion says.
-#include "support.hpp"
+#include "support/support.hpp"
+#include "support/type_lists.hpp"
 
 #include <gdem/core/linalg.hpp>
 #include <gdem/neighbour/all_pairs.hpp>
@@ -26,7 +27,7 @@ namespace {
 constexpr double test_skin = 0.3;
 
 template <class S>
-S make_strategy() {
+S test_strategy() {
   if constexpr (std::same_as<S, verlet_list<double>>)
     return S(test_skin);
   else if constexpr (std::same_as<S, nested_verlet_list<double>>)
@@ -119,12 +120,12 @@ std::set<id_pair> listed_pairs(S& strategy, const gdem::particles<double>& p,
 
 } // namespace
 
-TEST_CASE_TEMPLATE("every neighbour strategy finds exactly the all-pairs set within the cutoff", S,
-                   all_pairs<double>, linked_cells<double>, verlet_list<double>,
-                   nested_verlet_list<double>) {
+TEST_CASE_TEMPLATE_DEFINE(
+    "every neighbour strategy finds exactly the all-pairs set within the cutoff", S,
+    finds_all_pairs) {
   std::mt19937_64 g(2024);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  S strategy = make_strategy<S>();
+  S strategy = test_strategy<S>();
   const double skin = strategy.skin();
   std::size_t systems = 0, pairs_seen = 0, flipped_systems = 0;
   while (systems < 120) {
@@ -171,6 +172,7 @@ TEST_CASE_TEMPLATE("every neighbour strategy finds exactly the all-pairs set wit
   CHECK(flipped_systems > 90);
   CHECK(strategy.rebuild_count() == 2 * systems); // forced every time
 }
+TEST_CASE_TEMPLATE_APPLY(finds_all_pairs, gdem_test::all_strategies);
 
 TEST_CASE("linked cells and Verlet lists also agree in cells just inside the width limit") {
   // Thin cells (one or two bins along a direction, where the bin stencil wraps onto itself).
@@ -193,8 +195,8 @@ TEST_CASE("linked cells and Verlet lists also agree in cells just inside the wid
   }
 }
 
-TEST_CASE_TEMPLATE("Verlet lists never miss a contact while particles move and the cell deforms", S,
-                   verlet_list<double>, nested_verlet_list<double>) {
+TEST_CASE_TEMPLATE_DEFINE(
+    "Verlet lists never miss a contact while particles move and the cell deforms", S, never_miss) {
   // Random peculiar motion (a spread of speeds) plus a continuous deformation of the cell with
   // shear, dilation and compression (H <- exp(L dt) H), flipped whenever a tilt passes 0.6 of its
   // length (list rebuilt on flips). Every step the list, filtered by the true cutoff, must equal
@@ -214,7 +216,7 @@ TEST_CASE_TEMPLATE("Verlet lists never miss a contact while particles move and t
   l(0, 0) = 0.05;
   l(2, 2) = -0.04;
   const mat3 step_h = gdem::expm<double>(l * dt);
-  S vl = make_strategy<S>(); // skin 0.3 (and an inner skin 0.05)
+  S vl = test_strategy<S>(); // skin 0.3 (and an inner skin 0.05)
   all_pairs<double> ap;
   std::size_t flips = 0, steps = 300, missing = 0, pairs_checked = 0;
   bool force = true;
@@ -256,6 +258,7 @@ TEST_CASE_TEMPLATE("Verlet lists never miss a contact while particles move and t
   CHECK(vl.rebuild_count() < steps / 3);
   CHECK(ap.rebuild_count() == steps);
 }
+TEST_CASE_TEMPLATE_APPLY(never_miss, gdem_test::verlet_strategies);
 
 TEST_CASE("Verlet rebuild criterion: displacement and strain budgets") {
   std::mt19937_64 g(8);
@@ -369,8 +372,9 @@ TEST_CASE("nested Verlet list rejects an inner skin outside [0, skin]") {
                        gdem::parameter_error);
 }
 
-TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only skips the test", S,
-                   verlet_list<double>, nested_verlet_list<double>) {
+TEST_CASE_TEMPLATE_DEFINE(
+    "a declared motion bound changes no rebuild decision, only skips the test", S,
+    declared_motion) {
   // The same moving, shearing system driven twice: once with note_motion(max reduced step) before
   // every update (as the simulation does), once without. The bound only lets exceeded() return
   // early when the exact test would also say "valid", so both see the same lists at every step.
@@ -379,7 +383,7 @@ TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only sk
   gdem::triclinic_cell<double> cell(7.0, 6.5, 6.8);
   auto p = points_with_reach(g, 250, cutoff);
   const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.04);
-  S with = make_strategy<S>(), without = make_strategy<S>();
+  S with = test_strategy<S>(), without = test_strategy<S>();
   gdem::pair_vector la, lb;
   std::size_t steps_with_rebuild = 0;
   double ds_max = 0;
@@ -402,9 +406,10 @@ TEST_CASE_TEMPLATE("a declared motion bound changes no rebuild decision, only sk
   CHECK(without.displacement_tests() >= 299);
   CHECK(with.displacement_tests() < without.displacement_tests() / 2);
 }
+TEST_CASE_TEMPLATE_APPLY(declared_motion, gdem_test::verlet_strategies);
 
-TEST_CASE_TEMPLATE("a measured displacement replaces a declared motion it disproves", S,
-                   verlet_list<double>, nested_verlet_list<double>) {
+TEST_CASE_TEMPLATE_DEFINE("a measured displacement replaces a declared motion it disproves", S,
+                          measured_displacement) {
   // Declared motion too large for the bound to decide: the update measures, finds nothing moved
   // and keeps the list; from then on the measured maximum (zero) is the bound, so a further
   // update with no motion declared decides without measuring again.
@@ -412,7 +417,7 @@ TEST_CASE_TEMPLATE("a measured displacement replaces a declared motion it dispro
   const double cutoff = 1.1;
   const gdem::triclinic_cell<double> cell(7.0, 6.5, 6.8);
   const auto p = points_with_reach(g, 200, cutoff);
-  S nb = make_strategy<S>();
+  S nb = test_strategy<S>();
   gdem::pair_vector list;
   REQUIRE(nb.update(p, cell, cutoff, true, list));
   const std::size_t tests0 = nb.displacement_tests();
@@ -426,9 +431,9 @@ TEST_CASE_TEMPLATE("a measured displacement replaces a declared motion it dispro
   CHECK_FALSE(nb.update(p, cell, cutoff, false, list));
   CHECK(nb.displacement_tests() == tests0 + 2);
 }
+TEST_CASE_TEMPLATE_APPLY(measured_displacement, gdem_test::verlet_strategies);
 
-TEST_CASE_TEMPLATE("threads build the same lists", S, gdem::linked_cells<double>,
-                   verlet_list<double>, nested_verlet_list<double>) {
+TEST_CASE_TEMPLATE_DEFINE("threads build the same lists", S, threaded_builds) {
   // The build splits the bins over the threads and joins their pairs in bin order: the lists
   // (and for the nested list its outer list) are identical, in order, for 1, 2 and 3 threads.
   std::mt19937_64 g(17);
@@ -436,7 +441,7 @@ TEST_CASE_TEMPLATE("threads build the same lists", S, gdem::linked_cells<double>
   gdem::triclinic_cell<double> cell(14.5, 14.0, 14.8);
   auto p = points_with_reach(g, 4200, cutoff);
   const std::vector<vec3> v = gaussian_velocities(g, p.size(), 0.1);
-  S one = make_strategy<S>(), two = make_strategy<S>(), three = make_strategy<S>();
+  S one = test_strategy<S>(), two = test_strategy<S>(), three = test_strategy<S>();
   two.set_threads(2);
   three.set_threads(3);
   gdem::pair_vector l1, l2, l3;
@@ -459,6 +464,7 @@ TEST_CASE_TEMPLATE("threads build the same lists", S, gdem::linked_cells<double>
   CHECK(builds >= 3); // several builds, not only the first (linked_cells: every update)
   CHECK(one.rebuild_count() == two.rebuild_count());
 }
+TEST_CASE_TEMPLATE_APPLY(threaded_builds, gdem_test::threaded_strategies);
 
 TEST_CASE("nested Verlet list: refiltered pairs keep their slots; threads give the same lists") {
   // previous_slots() after a refiltering names, for each new pair, the slot it had in the

@@ -3,7 +3,8 @@
 // and equal the serial result up to round-off; the vectorised batch path of
 // lane laws equals the per-contact path; the nested Verlet list gives the physics of the plain one;
 // spatial sorting keeps ids, histories and the physics.
-#include "support.hpp"
+#include "support/support.hpp"
+#include "support/type_lists.hpp"
 
 #include <gdem/contact/frictionless.hpp>
 #include <gdem/contact/hertz_mindlin.hpp>
@@ -343,8 +344,8 @@ auto sheared_with(const Law& law, const Nb& nb) {
 
 } // namespace
 
-TEST_CASE_TEMPLATE("vectorised contact batches equal the per-contact path", Law,
-                   gdem::hooke<double>, gdem::hertz_mindlin<double>, gdem::frictionless<double>) {
+TEST_CASE_TEMPLATE_DEFINE("vectorised contact batches equal the per-contact path", Law,
+                          lane_batches) {
   const Law law = friction_law<Law>();
   const per_contact<Law> scalar_law(law.parameters());
   auto a = sheared_with(law, gdem::verlet_list<double>(0.2));
@@ -376,6 +377,7 @@ TEST_CASE_TEMPLATE("vectorised contact batches equal the per-contact path", Law,
     CHECK(dh <= 1e-12 * hscale);
   }
 }
+TEST_CASE_TEMPLATE_APPLY(lane_batches, gdem_test::all_laws);
 
 TEST_CASE("nested Verlet list: the physics of the plain Verlet list") {
   const auto law = friction_law<gdem::hooke<double>>();

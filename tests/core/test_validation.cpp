@@ -1,7 +1,8 @@
 // Bad input raises gdem::parameter_error whose message names the parameter (issue 2): contact
 // parameters, masses, the initial volume fraction, the time step against the fastest contact mode
 // (THEORY.md section 1), the neighbour cutoff against the cell width (THEORY.md section 3).
-#include "support.hpp"
+#include "support/support.hpp"
+#include "support/type_lists.hpp"
 
 #include <gdem/contact/frictionless.hpp>
 #include <gdem/contact/hertz_mindlin.hpp>
@@ -189,8 +190,8 @@ TEST_CASE("a time step too large for the fastest contact mode is rejected") {
     check_rejects([&] { make_sim(p, cell, law, dt); }, "run.dt");
 }
 
-TEST_CASE_TEMPLATE("a cutoff larger than half the smallest cell width is rejected", S,
-                   gdem::all_pairs<double>, gdem::linked_cells<double>, gdem::verlet_list<double>) {
+TEST_CASE_TEMPLATE_DEFINE("a cutoff larger than half the smallest cell width is rejected", S,
+                          cutoff_rejected) {
   // Two spheres of diameters 1.1 and 0.9: contact cutoff 2 R_max = 1.1 (+ skin for a Verlet list).
   const auto p = pair_of_spheres(1.1, 0.9);
   const double reach = 1.1 + S{}.skin();
@@ -210,6 +211,7 @@ TEST_CASE_TEMPLATE("a cutoff larger than half the smallest cell width is rejecte
   h(0, 1) = 0.5 * 6.0; // width along x: Lx / sqrt(1 + (xy/Ly)^2) = 0.894 Lx
   check_rejects([&] { make(h); }, "neighbour.cutoff");
 }
+TEST_CASE_TEMPLATE_APPLY(cutoff_rejected, gdem_test::all_strategies);
 
 TEST_CASE("other invalid settings name their parameter") {
   check_rejects([] { gdem::verlet_list<double>(-0.1); }, "neighbour.skin");

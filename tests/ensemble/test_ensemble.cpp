@@ -1,83 +1,28 @@
-// Ensembles (THEORY.md section 4): extended-energy conservation, stress balance, compression to
-// jamming, imposed rates, Lees–Edwards contacts, flips under shear, the internal stress.
+// Ensembles (THEORY.md section 4): stress balance, compression to jamming, imposed rates,
+// Lees–Edwards contacts, flips under shear, the internal stress; the contract of every ensemble.
+#include "support/support.hpp"
+#include "support/type_lists.hpp"
+
 #include <gdem/gdem.hpp>
 
 #include <doctest/doctest.h>
 
 #include <cmath>
 #include <random>
+#include <string>
 
 namespace {
 
 using T = double;
 using mat3 = gdem::mat3<double>;
 using vec3 = gdem::vec3<double>;
-
-/// Random non-overlapping packing with random peculiar velocities of scale v (zero mean).
-std::pair<gdem::particles<T>, gdem::triclinic_cell<T>> gas(std::size_t n, T phi, T v,
-                                                           std::uint64_t seed) {
-  auto [p, c] = gdem::random_packing<T>({.particles = n, .volume_fraction = phi, .seed = seed});
-  std::mt19937_64 g(seed + 7);
-  std::normal_distribution<T> nd(0, v);
-  vec3 mean = vec3::Zero();
-  for (auto& vi : p.v) {
-    vi = vec3(nd(g), nd(g), nd(g));
-    mean += vi;
-  }
-  mean /= T(p.size());
-  for (auto& vi : p.v)
-    vi -= mean;
-  return {std::move(p), std::move(c)};
-}
+using gdem_test::gas;
 
 gdem::frictionless<T> elastic() {
   return gdem::frictionless<T>({1.0, 0.0});
 }
 
-/// Max |E_ext(t) - E_ext(0) - W_shear(t)| over a run of total time t_end, relative to E_kin(0).
-template <class Ens>
-T energy_error(Ens ens, T dt, T t_end, std::uint64_t seed) {
-  auto [p, c] = gas(120, 0.3, 0.03, seed);
-  gdem::simulation sim(p, c, elastic(), ens, gdem::verlet_list<T>(0.3), dt);
-  const T e0 = sim.extended_energy();
-  const T scale = sim.translational_energy();
-  T err = 0;
-  std::size_t contacts = 0; // the most at any step: the gas collides
-  const auto n = static_cast<std::uint64_t>(std::llround(t_end / dt));
-  for (std::uint64_t k = 0; k < n; ++k) {
-    sim.step();
-    const T e = sim.extended_energy() - sim.ensemble().shear_work();
-    err = std::max(err, std::abs(e - e0));
-    contacts = std::max(contacts, sim.contact_count());
-  }
-  CHECK(contacts > 0);
-  return err / scale;
-}
-
 } // namespace
-
-TEST_CASE("constant_stress conserves the extended energy to O(dt^2) (tau = 0 and tau != 0)") {
-  // p_ext of the order of the gas's kinetic pressure: the cell moves appreciably.
-  for (const T tau : {0.0, 2e-5}) {
-    CAPTURE(tau);
-    gdem::stress_control<T> sc{1e-4, tau, 0.0, 0.0};
-    gdem::constant_stress<T> ens(sc);
-    ens.for_particles(120);
-    const T dt = 0.04, t_end = 120.0;
-    // Summed over six gases: the maximum error of one chaotic trajectory depends on its few
-    // closest collisions, and its dt / (dt/2) ratio spreads 2.6-8 with the compiler's rounding.
-    T e1 = 0, e2 = 0;
-    for (const std::uint64_t seed : {3, 4, 5, 6, 7, 8}) {
-      e1 += energy_error(ens, dt, t_end, seed);
-      e2 += energy_error(ens, dt / 2, t_end, seed);
-    }
-    MESSAGE("relative extended-energy error: dt " << e1 << ", dt/2 " << e2 << ", ratio "
-                                                  << e1 / e2);
-    CHECK(e1 < 6e-2);
-    CHECK(e1 / e2 > 2.8);
-    CHECK(e1 / e2 < 5.5);
-  }
-}
 
 TEST_CASE("constant_stress: isotropic dilation only, shear stress balance <sigma_xy> = -tau") {
   // Compress a small frictional system at p_ext, then apply tau: the cell momentum equation makes
@@ -281,3 +226,46 @@ TEST_CASE("stress-controlled ensembles reject bad parameters by name") {
                        doctest::Contains("ensemble.shear_stress_ratio"), gdem::parameter_error);
   CHECK(gdem::default_cell_mass<T>(1000) == doctest::Approx(1000 / 4.84));
 }
+
+TEST_CASE_TEMPLATE_DEFINE("every ensemble: the run does not depend on the thread count, and the "
+                          "peculiar momentum stays zero",
+                          E, ensemble_contract) {
+  // A sheared or compressed dense frictional packing with spatial sorting: one and two threads
+  // give the same state bit for bit, and the total peculiar momentum, zero at the start, stays
+  // zero to round-off under the ensemble's -L p and cell-momentum terms.
+  auto [p, c] = gdem_test::dense_packing({.n = 1300, .phi = 0.6, .seed = 9, .v = 0.02});
+  vec3 momentum = vec3::Zero();
+  double mass = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    momentum += p.mass[i] * p.v[i];
+    mass += p.mass[i];
+  }
+  for (auto& v : p.v)
+    v -= momentum / mass;
+  const auto cal = gdem::calibrate_hooke<T>(0.3);
+  auto run = [&](unsigned threads) {
+    gdem::step_options<T> o;
+    o.dt = cal.dt;
+    o.threads = threads;
+    o.sort_every = 2;
+    gdem::simulation sim(p, c, gdem::hooke<T>(gdem::to_hooke_params(cal)),
+                         gdem_test::make_ensemble<E>(p.size()),
+                         gdem_test::make_strategy<gdem::nested_verlet_list<T>>(), o);
+    sim.run(60);
+    return sim;
+  };
+  const auto one = run(1), two = run(2);
+  double scale = 0;
+  for (std::size_t i = 0; i < one.state().size(); ++i)
+    scale += one.state().mass[i] * one.state().v[i].norm();
+  INFO(std::string(E::name), ": |P| = ", one.momentum().norm(), " of sum m|v| = ", scale);
+  CHECK(one.momentum().norm() < 1e-12 * scale);
+  CHECK(one.cell().h() == two.cell().h());
+  CHECK(one.stress() == two.stress());
+  bool same = true;
+  for (std::size_t i = 0; i < one.state().size(); ++i)
+    same = same && one.state().id[i] == two.state().id[i] && one.state().s[i] == two.state().s[i] &&
+           one.state().v[i] == two.state().v[i] && one.state().w[i] == two.state().w[i];
+  CHECK(same);
+}
+TEST_CASE_TEMPLATE_APPLY(ensemble_contract, gdem_test::all_ensembles);

@@ -1,7 +1,7 @@
 // Checkpoints and restarts (io/checkpoint.hpp, simulation::set_contact_histories): the file keeps
 // every number exactly, a restart reproduces the re-evaluated original bitwise, the springs and
 // the cell momentum matter, and bad files and histories are refused by line and key.
-#include "core/support.hpp"
+#include "support/support.hpp"
 
 #include <gdem/gdem.hpp>
 #include <gdem/io/checkpoint.hpp>

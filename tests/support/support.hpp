@@ -1,13 +1,19 @@
-// Shared set-ups for the core tests: two-sphere collisions, dense random packings, pair sets.
+// Shared set-ups for the tests: two-sphere collisions, gases and dense packings, pair sets.
 #pragma once
 
 #include <gdem/contact/concepts.hpp>
+#include <gdem/contact/frictionless.hpp>
+#include <gdem/contact/hertz_mindlin.hpp>
+#include <gdem/contact/hooke.hpp>
 #include <gdem/core/cell.hpp>
 #include <gdem/core/initial_state.hpp>
 #include <gdem/core/particles.hpp>
 #include <gdem/core/simulation.hpp>
 #include <gdem/ensemble/concepts.hpp>
 #include <gdem/ensemble/fixed_cell.hpp>
+#include <gdem/neighbour/verlet_list.hpp>
+
+#include <doctest/doctest.h>
 #include <gdem/neighbour/all_pairs.hpp>
 #include <gdem/neighbour/concepts.hpp>
 
@@ -176,5 +182,89 @@ struct prescribed_gradient {
   }
 };
 static_assert(gdem::ensemble<prescribed_gradient>);
+
+/// Random non-overlapping packing with random peculiar velocities of scale v (zero mean).
+inline std::pair<gdem::particles<double>, gdem::triclinic_cell<double>>
+gas(std::size_t n, double phi, double v, std::uint64_t seed) {
+  auto [p, c] =
+      gdem::random_packing<double>({.particles = n, .volume_fraction = phi, .seed = seed});
+  std::mt19937_64 g(seed + 7);
+  std::normal_distribution<double> nd(0, v);
+  vec3 mean = vec3::Zero();
+  for (auto& vi : p.v) {
+    vi = vec3(nd(g), nd(g), nd(g));
+    mean += vi;
+  }
+  mean /= double(p.size());
+  for (auto& vi : p.v)
+    vi -= mean;
+  return {std::move(p), std::move(c)};
+}
+
+/// A jammed elastic packing in mechanical equilibrium: random insertion at phi = 0.3, affine
+/// compression to phi = 0.68 (above frictionless jamming, ~0.64), then relaxed with the FIRE
+/// minimiser (Bitzek et al. 2006) driven by the production step (frictionless Hooke) until every
+/// force is below 1e-6 kn a (typical contact forces ~1e-2). Computed once and shared.
+inline const std::pair<gdem::particles<double>, gdem::triclinic_cell<double>>& jammed_packing() {
+  static const auto packing = [] {
+    dense_options o;
+    o.n = 200;
+    o.phi = 0.68;
+    o.v = 0.0;
+    o.seed = 18;
+    auto [p, cell] = dense_packing(o);
+    const auto cal = gdem::calibrate_hooke<double>(0.0, 1.0, 1.0, 0.0);
+    // A minimiser may take longer steps than the dynamics: 4 x 0.02 tc (dt omega_max = 0.3).
+    gdem::simulation relax(p, cell, gdem::frictionless<double>({1.0, 0.0}),
+                           gdem::fixed_cell<double>{}, gdem::verlet_list<double>(0.3),
+                           4.0 * cal.dt);
+    double alpha = 0.1, fmax = 1.0;
+    int uphill_free = 0;
+    for (int k = 0; k < 30000 && fmax > 1e-6; ++k) {
+      relax.step();
+      auto& s = relax.state();
+      double power = 0, v2 = 0, f2 = 0;
+      fmax = 0;
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        power += s.f[i].dot(s.v[i]);
+        v2 += s.v[i].squaredNorm();
+        f2 += s.f[i].squaredNorm();
+        fmax = std::max(fmax, s.f[i].norm());
+      }
+      if (power <= 0) { // going uphill: stop
+        for (auto& v : s.v)
+          v.setZero();
+        alpha = 0.1;
+        uphill_free = 0;
+      } else { // steer the velocity towards the force
+        const double ratio = std::sqrt(v2 / f2);
+        for (std::size_t i = 0; i < s.size(); ++i)
+          s.v[i] = (1 - alpha) * s.v[i] + alpha * ratio * s.f[i];
+        if (++uphill_free > 5)
+          alpha *= 0.99;
+      }
+    }
+    REQUIRE(fmax <= 1e-6);
+    return std::pair{relax.state(), cell};
+  }();
+  return packing;
+}
+
+template <class Law>
+Law elastic_law();
+template <>
+inline gdem::frictionless<double> elastic_law() {
+  return gdem::frictionless<double>({1.0, 0.0});
+}
+template <>
+inline gdem::hooke<double> elastic_law() {
+  return gdem::hooke<double>(
+      gdem::to_hooke_params(gdem::calibrate_hooke<double>(0.0, 1.0, 1.0, 0.0, 1.0, 0.0)));
+}
+template <>
+inline gdem::hertz_mindlin<double> elastic_law() {
+  gdem::hertz_mindlin<double>::params p; // kn = kt = 1, no damping, mu_s = 0
+  return gdem::hertz_mindlin<double>(p);
+}
 
 } // namespace gdem_test
