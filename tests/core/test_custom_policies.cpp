@@ -2,7 +2,7 @@
 // beyond contact, and an ensemble that acts on the particle momenta.
 #include "../../examples/06_custom_contact_law/cohesive_spring.hpp"
 #include "../../examples/07_custom_ensemble/viscous_drag.hpp"
-#include "support.hpp"
+#include "support/support.hpp"
 
 #include <gdem/contact/hooke.hpp>
 #include <gdem/ensemble/fixed_cell.hpp>

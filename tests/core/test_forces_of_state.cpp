@@ -1,6 +1,6 @@
 // Computing the forces of a given state does not change it: constructing a simulation and
 // refresh() leave the tangential springs as they were (they advance only in a step).
-#include "support.hpp"
+#include "support/support.hpp"
 
 #include <gdem/contact/hooke.hpp>
 
