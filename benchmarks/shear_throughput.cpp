@@ -3,7 +3,7 @@
 // number of steps, reported in LAMMPS's units (atom-steps/s = N * steps / loop time).
 //
 // Preparation (skipped with --state FILE when FILE exists; written to FILE otherwise), modelled on
-// ../shared/anchors/lammps/shear_const_volume.in: random insertion at phi = 0.1, isotropic
+// benchmarks/lammps/shear_prepare.in: random insertion at phi = 0.1, isotropic
 // compression at an imposed rate to --phi in --comp-steps steps with frictionless Hooke contacts,
 // --relax-steps steps at fixed cell, then --prep-steps steps of shear at --erate with the
 // production law (default 78000 steps = strain 3, as bench.sh).

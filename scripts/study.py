@@ -3,7 +3,7 @@
 
 Runs gdem-run at several shear stress ratios tau/p (constant_stress, mu_s, p = 1e-4), then prints
 a table of the steady I, phi, mu_1 (with standard errors) beside the paper's fits
-(Srivastava et al. 2020, THEORY.md section 7), writes results.csv and a plot results.svg, and runs
+(Srivastava et al. 2020, docs/theory.md §7), writes results.csv and a plot results.svg, and runs
 gdem-calibrate on the summaries when it is built.
 
 usage: study.py [--gdem-run PATH] [--particles N] [--steps S] [--ratios 0.2,0.4,...]
@@ -17,7 +17,7 @@ import os
 import subprocess
 import sys
 
-PAPER = {  # mu_s: (mu1_0, A1, alpha1, phi0, A4, alpha4) read off the paper (THEORY.md section 7)
+PAPER = {  # mu_s: (mu1_0, A1, alpha1, phi0, A4, alpha4) read off the paper (docs/theory.md §7)
     0.3: (0.33, 0.573, 0.70, 0.59, 0.230, 0.92),
     0.0: (0.09, 0.530, 0.37, 0.63, 0.272, 0.82),
 }
@@ -114,7 +114,7 @@ def main():
 
     print()
     print(f"Steady states, constant_stress, mu_s = {a.friction}, p a/kn = 1e-4, N = {a.particles}"
-          f" (paper: Srivastava et al. 2020 fits, THEORY.md section 7)")
+          f" (paper: Srivastava et al. 2020 fits, docs/theory.md §7)")
     hdr = f"{'tau/p':>6} {'status':>10} {'flowing':>8} {'I':>18} {'phi':>18} {'mu_1':>18} {'mu_1 fit(I)':>11} {'phi fit(I)':>10}"
     print(hdr)
     print("-" * len(hdr))

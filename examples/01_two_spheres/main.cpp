@@ -2,7 +2,7 @@
 //
 // Two spheres of diameter a = 1 (mass 1 in reduced units, rho = 6/pi) approach along x in a large
 // fixed periodic cell. The paper's Hooke law (kn = kt = 1, gamma_n tc = 0.5, gamma_t = gamma_n/2,
-// mu_s = 0.3, dt = 0.02 tc; THEORY.md section 1) predicts tc = 2.228464 and e_n = exp(-1/4).
+// mu_s = 0.3, dt = 0.02 tc; docs/theory.md §1) predicts tc = 2.228464 and e_n = exp(-1/4).
 //
 //   two_spheres [dt_over_tc]      (default 0.02)
 #include <gdem/gdem.hpp>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Example 04 with gdem-run — one state point under three ensembles (THEORY.md section 4).
+# Example 04 with gdem-run — one state point under three ensembles (docs/theory.md §4).
 #
 #   bash examples/04_compare_ensembles/compare.sh [path/to/gdem-run] [N] [steps]
 #

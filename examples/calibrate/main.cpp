@@ -1,7 +1,7 @@
-// gdem-calibrate — fit the rheological power laws of THEORY.md section 7 to many runs' summary.json
+// gdem-calibrate — fit the rheological power laws of docs/theory.md §7 to many runs' summary.json
 // files and print a Table-1 comparison with Srivastava et al. (2020).
 //
-// Input: summary.json files as written by gdem-run (issue 4):
+// Input: summary.json files as written by gdem-run:
 //   {"parameters": {"contact.friction": mu_s, ...},
 //    "steady": {"phi": {"mean": .., "stderr": ..}, "I": {...}, "mu1": {...}, "mu2": {...},
 //               "mu3": {...}, ...},
@@ -115,7 +115,7 @@ std::optional<run_summary> read_summary(const std::string& file, const std::stri
 }
 
 /// Runs at the same state point (different seeds) are realisations of one point: their means are
-/// combined (gdem::combine_realisations, THEORY.md section 6) before fitting.
+/// combined (gdem::combine_realisations, docs/theory.md §6) before fitting.
 std::vector<run_summary> combine_points(const std::vector<run_summary>& runs) {
   std::map<std::string, std::vector<run_summary>> by_point;
   for (const auto& r : runs)

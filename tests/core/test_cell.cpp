@@ -1,4 +1,4 @@
-// Triclinic cell (THEORY.md section 3): minimum image, widths, wrapping, flips, F.
+// Triclinic cell (docs/theory.md §3): minimum image, widths, wrapping, flips, F.
 #include <gdem/core/cell.hpp>
 
 #include <doctest/doctest.h>

@@ -1,4 +1,4 @@
-// The production step on many-particle systems (THEORY.md sections 3-4): the frictionless limit
+// The production step on many-particle systems (docs/theory.md §§3-4): the frictionless limit
 // of the history law, flips that change nothing physical, particle reordering.
 #include "support/support.hpp"
 
@@ -109,7 +109,7 @@ TEST_CASE("a flip inside the production step changes nothing physical") {
   // identical, only at 0.95 Lx. At B's first flip (A still unflipped) forces, torques,
   // histories (by id pair) and stress agree to 1e-12 relative. Afterwards the runs, whose flips
   // keep happening at different steps, diverge no faster than A and a copy of A started 1 ulp
-  // away (dense flow is chaotic: THEORY.md section 3).
+  // away (dense flow is chaotic: docs/theory.md §3).
   dense_options o;
   o.n = 200;
   o.phi = 0.58;

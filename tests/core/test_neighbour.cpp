@@ -1,6 +1,6 @@
-// Neighbour strategies (DESIGN.md; THEORY.md section 3): every strategy finds exactly the pairs
-// an explicit image search finds, in tilted cells and after flips; the Verlet list never misses a
-// contact while particles move and the cell deforms, and rebuilds when its criterion says.
+// Neighbour strategies (docs/neighbour.md; docs/theory.md §3): every strategy finds exactly the
+// pairs an explicit image search finds, in tilted cells and after flips; the Verlet list never
+// misses a contact while particles move and the cell deforms, and rebuilds when its criterion says.
 #include "support/support.hpp"
 #include "support/type_lists.hpp"
 

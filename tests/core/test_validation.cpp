@@ -1,6 +1,6 @@
-// Bad input raises gdem::parameter_error whose message names the parameter (issue 2): contact
+// Bad input raises gdem::parameter_error whose message names the parameter: contact
 // parameters, masses, the initial volume fraction, the time step against the fastest contact mode
-// (THEORY.md section 1), the neighbour cutoff against the cell width (THEORY.md section 3).
+// (docs/theory.md §1), the neighbour cutoff against the cell width (docs/theory.md §3).
 #include "support/support.hpp"
 #include "support/type_lists.hpp"
 
@@ -165,7 +165,7 @@ TEST_CASE("random packing: non-overlapping, polydisperse, at the requested phi, 
 
 TEST_CASE("a time step too large for the fastest contact mode is rejected") {
   // Fastest mode of the lightest pair (two spheres of the smallest diameter, me = m_min / 2):
-  // normal sqrt(kn/me); with rotation the tangential mode sqrt(7/2 kt/me) (THEORY.md section 1).
+  // normal sqrt(kn/me); with rotation the tangential mode sqrt(7/2 kt/me) (docs/theory.md §1).
   // The step is rejected above dt omega_max = 0.5.
   const auto cal = gdem::calibrate_hooke<double>(0.3);
   const gdem::hooke<double> law(gdem::to_hooke_params(cal));

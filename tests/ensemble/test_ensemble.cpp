@@ -1,4 +1,4 @@
-// Ensembles (THEORY.md section 4): stress balance, compression to jamming, imposed rates,
+// Ensembles (docs/theory.md §4): stress balance, compression to jamming, imposed rates,
 // Lees–Edwards contacts, flips under shear, the internal stress; the contract of every ensemble.
 #include "support/support.hpp"
 #include "support/type_lists.hpp"

@@ -1,5 +1,5 @@
-// Flyvbjerg–Petersen blocking, combining realisations, steady-state detection (THEORY.md section
-// 6).
+// Flyvbjerg–Petersen blocking, combining realisations, steady-state detection (docs/theory.md
+// §6).
 #include <gdem/stats/blocking.hpp>
 #include <gdem/stats/steady_state.hpp>
 

@@ -1,4 +1,4 @@
-// Contacts, rattlers, Z2, fabric tensor and theta_c (THEORY.md section 5).
+// Contacts, rattlers, Z2, fabric tensor and theta_c (docs/theory.md §5).
 #include <gdem/measure/contacts.hpp>
 #include <gdem/measure/fabric.hpp>
 

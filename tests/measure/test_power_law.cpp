@@ -1,4 +1,4 @@
-// Weighted nonlinear least squares of the four rheological power laws (THEORY.md section 7).
+// Weighted nonlinear least squares of the four rheological power laws (docs/theory.md §7).
 #include <gdem/fit/power_law.hpp>
 
 #include <doctest/doctest.h>
@@ -18,7 +18,7 @@ struct law_case {
   double sigma; // noise on y
 };
 
-// mu_s = 0.3-like parameters (THEORY.md section 7); mu2_0 and the exponents from the quoted ranges.
+// mu_s = 0.3-like parameters (docs/theory.md §7); mu2_0 and the exponents from the quoted ranges.
 const law_case cases[] = {
     {rheology_law::mu1, {0.33, 0.573, 0.70}, 0.004},
     {rheology_law::mu2, {0.06, 0.398, 0.36}, 0.004},
@@ -156,7 +156,7 @@ TEST_CASE("invalid fit input is rejected") {
   CHECK_THROWS_AS(gdem::fit_power_law(rheology_law::mu1, i2, y2), gdem::parameter_error);
 }
 
-TEST_CASE("Table 1 lookup and the worked example of THEORY.md section 7") {
+TEST_CASE("Table 1 lookup and the worked example of docs/theory.md §7") {
   CHECK(gdem::srivastava2020_table1.size() == 14);
   const auto row = gdem::srivastava2020_table1_lookup(0.3);
   REQUIRE(row.has_value());

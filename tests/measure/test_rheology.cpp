@@ -1,4 +1,4 @@
-// Rheology observables from (sigma, L) (THEORY.md section 5): closed forms for simple shear,
+// Rheology observables from (sigma, L) (docs/theory.md §5): closed forms for simple shear,
 // invariance under flow reversal and rotation, arrested flow.
 #include <gdem/measure/rheology.hpp>
 

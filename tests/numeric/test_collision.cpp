@@ -18,7 +18,7 @@ using namespace gdem_test;
 namespace odeint = boost::numeric::odeint;
 using std::numbers::pi;
 
-TEST_CASE("calibration reproduces THEORY.md section 1 numbers") {
+TEST_CASE("calibration reproduces docs/theory.md §1 numbers") {
   const auto cal = gdem::calibrate_hooke<double>();
   // tc = pi / sqrt(kn/me - gamma_n^2/4) with me = 1/2 and gamma_n tc = 1/2.
   CHECK(cal.tc == doctest::Approx(std::sqrt((pi * pi + 1.0 / 16.0) * 0.5)).epsilon(1e-14));
@@ -34,7 +34,7 @@ TEST_CASE("calibration reproduces THEORY.md section 1 numbers") {
 }
 
 TEST_CASE("head-on collision: contact time and restitution of the paper's law") {
-  const double tc = 2.2285, e_n = 0.7788; // THEORY.md section 1
+  const double tc = 2.2285, e_n = 0.7788; // docs/theory.md §1
   for (const auto& [dt_over_tc_, tol] : {std::pair{0.02, 0.01}, std::pair{0.01, 0.005}}) {
     const double dt_over_tc = dt_over_tc_; // a plain local: INFO's lambda captures it
     for (double v0 : {1e-3, 0.01, 0.1}) {  // the linear law's tc and e_n do not depend on speed
@@ -53,7 +53,7 @@ TEST_CASE("head-on collision: contact time and restitution of the paper's law") 
 
 TEST_CASE("head-on collision: first order in dt with damping, second order without") {
   // Damping uses the half-step velocities, so the damped collision converges at first order; the
-  // conservative step is time reversible and second order (THEORY.md section 4, "Integrator").
+  // conservative step is time reversible and second order (docs/theory.md §4, "Integrator").
   const std::vector<double> dts{0.04, 0.02, 0.01, 0.005, 0.0025};
   for (double g : {0.5, 0.0}) {
     const damped_collision exact{1.0, 0.5, g / gdem::calibrate_hooke<double>(0.3, 1, 1, g).tc, 0.01,

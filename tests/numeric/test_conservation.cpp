@@ -67,7 +67,7 @@ TEST_CASE_TEMPLATE_DEFINE(
     "elastic dense packing in NVE: energy drift < 1e-4 over 1e4 steps, momentum "
     "conserved to round-off",
     Law, nve_conservation) {
-  // No damping, no friction, dt = 0.02 tc (THEORY.md section 1). Random velocities (and spins)
+  // No damping, no friction, dt = 0.02 tc (docs/theory.md §1). Random velocities (and spins)
   // of scale 0.005 sqrt(kn a^2/m) on the jammed packing (Hooke: initial kinetic energy 1/8 of
   // the total); contacts still open and close. Drift: the change of the energy averaged over the
   // first and the last tenth of the run, relative to E0 (the bounded O(dt^2) oscillation of
@@ -132,7 +132,7 @@ TEST_CASE_TEMPLATE_APPLY(nve_conservation, gdem_test::all_laws);
 TEST_CASE_TEMPLATE_DEFINE("isolated pair: total angular momentum is conserved to round-off", Law,
                           pair_angular_momentum_conserved) {
   // With the proportional lever arms l_i + l_j = |r_ij| the spin torques cancel the orbital
-  // torque r_ij x f_t exactly, kick by kick (THEORY.md section 2).
+  // torque r_ij x f_t exactly, kick by kick (docs/theory.md §2).
   std::mt19937_64 gen(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int trial = 0; trial < 10; ++trial) {

@@ -15,7 +15,7 @@
 
 namespace gdem_test {
 
-/// Closed-form head-on collision of the linear spring-dashpot (THEORY.md section 1): two spheres
+/// Closed-form head-on collision of the linear spring-dashpot (docs/theory.md §1): two spheres
 /// with effective mass me approach at relative speed v0 from a gap g. The overlap obeys
 /// delta'' + gamma_n delta' + (kn/me) delta = 0 while delta > 0 and is free flight otherwise.
 struct damped_collision {

@@ -20,7 +20,7 @@
 
 namespace gdem {
 
-/// Pair geometry and kinematics handed to a contact law (THEORY.md section 2).
+/// Pair geometry and kinematics handed to a contact law (docs/theory.md §2).
 template <scalar T>
 struct contact_geometry {
   vec3<T> n;      ///< unit normal r_ij / |r_ij|, pointing from j to i
@@ -90,7 +90,7 @@ concept lane_contact_law = contact_law<C> &&
   { law.evaluate_lane(c, dt) } -> std::same_as<void>;
 };
 
-/// Lever arms of the tangential force (THEORY.md section 2).
+/// Lever arms of the tangential force (docs/theory.md §2).
 enum class lever_arm {
   proportional, ///< l_i = |r_ij| R_i/(R_i+R_j): conserves angular momentum exactly (default)
   radius        ///< l_i = R_i, as LAMMPS: angular momentum conserved to O(delta/d)
@@ -127,7 +127,7 @@ inline constexpr bool history_resets = [] {
     return true;
 }();
 
-/// The Cundall–Strack tangential spring shared by hooke and hertz_mindlin (THEORY.md section 2),
+/// The Cundall–Strack tangential spring shared by hooke and hertz_mindlin (docs/theory.md §2),
 /// on one lane, in scalars (a building block for laws with a tangential spring):
 ///   v_t = v_ij - (v_ij . n) n - (l_i w_i + l_j w_j) x n;  u += v_t dt;  u -= (u . n) n;
 ///   f_t = -kt u - damp_t v_t;  if |f_t| > cap: f_t <- cap f_t/|f_t|, u = -(f_t + damp_t v_t)/kt
@@ -172,7 +172,7 @@ GDEM_ALWAYS_INLINE void cundall_strack(contact_lane<T>& c, T vn, T li, T lj, T d
   c.tjz = -lj * tz;
 }
 
-/// Lever arms on a lane (THEORY.md section 2).
+/// Lever arms on a lane (docs/theory.md §2).
 template <scalar T>
 GDEM_ALWAYS_INLINE void lever_arms(const contact_lane<T>& c, lever_arm mode, T& li,
                                    T& lj) noexcept {

@@ -1,4 +1,4 @@
-// gdem/contact/frictionless.hpp — frictionless Hookean spring-dashpot (THEORY.md section 2).
+// gdem/contact/frictionless.hpp — frictionless Hookean spring-dashpot (docs/theory.md §2).
 //
 // F_n = kn delta - gamma_n me (v_ij . n), force on i F_n n; no tangential force, no torque and
 // no history (the kernel skips spins and history storage for this law).

@@ -1,5 +1,5 @@
 // gdem/contact/hertz_mindlin.hpp — Hertz–Mindlin with tangential history (LAMMPS pair
-// gran/hertz/history form; THEORY.md section 2, "Variants").
+// gran/hertz/history form; docs/theory.md §2, "Variants").
 //
 // As `hooke`, with kn, kt, gamma_n and gamma_t all multiplied by sqrt(delta R_eff),
 // R_eff = R_i R_j / (R_i + R_j):

@@ -2,7 +2,7 @@
 //
 // Histories live in list order (one slot per listed pair), so the force loop reads and writes them
 // sequentially with no look-up. The history belongs to the unordered pair of particle *ids*
-// (THEORY.md section 2): at a rebuild the active histories are saved in a canonical orientation
+// (docs/theory.md §2): at a rebuild the active histories are saved in a canonical orientation
 // (lower id first; reversed when the pair was evaluated the other way round) into a compressed
 // table indexed by the lower id, then copied into the new list's slots, reversed where the new list
 // orders the pair the other way. The cost is O(N + contacts) per rebuild and nothing per step;

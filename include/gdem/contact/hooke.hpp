@@ -2,7 +2,7 @@
 // (LAMMPS pair gran/hooke/history form): the paper's contact law and the commented prototype of
 // the ContactLaw concept (gdem/contact/concepts.hpp).
 //
-// Model (THEORY.md section 2), for a touching pair with overlap delta > 0, normal n (j -> i),
+// Model (docs/theory.md §2), for a touching pair with overlap delta > 0, normal n (j -> i),
 // relative velocity v_ij = v'_i - v'_j + L r_ij and effective mass me:
 //   v_n = (v_ij . n) n,   v_t = v_ij - v_n - (l_i w_i + l_j w_j) x n
 //   F_n = kn delta - gamma_n me (v_ij . n)                    (not clipped at zero)
@@ -89,7 +89,7 @@ struct hooke {
   static history_type reversed(const history_type& u) noexcept { return -u; }
 
   /// Fastest angular frequency of a contact of the lightest pair, effective mass `me_min`
-  /// (THEORY.md section 1): normal sqrt(kn/me); with rotation the tangential mode of solid spheres
+  /// (docs/theory.md §1): normal sqrt(kn/me); with rotation the tangential mode of solid spheres
   /// is sqrt(7/2 kt/me). The radius argument is unused by this linear law.
   [[nodiscard]] T max_frequency(T me_min, T /*reff_max*/) const noexcept {
     const T wn2 = p_.kn / me_min;
@@ -102,7 +102,7 @@ private:
   T inv_kt_ = 1; ///< 1/kt (0 when kt = 0)
 };
 
-/// Contact parameters of THEORY.md section 1 from the dimensionless damping gamma_n tc.
+/// Contact parameters of docs/theory.md §1 from the dimensionless damping gamma_n tc.
 template <scalar T = double>
 struct hooke_calibration {
   T kn, kt, gamma_n, gamma_t, mu_s;

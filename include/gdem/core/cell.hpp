@@ -1,4 +1,4 @@
-// gdem/core/cell.hpp — the fully periodic triclinic cell (THEORY.md section 3).
+// gdem/core/cell.hpp — the fully periodic triclinic cell (docs/theory.md §3).
 //
 // Contract
 //   H is upper triangular, its columns are the lattice vectors a = (Lx,0,0), b = (xy,Ly,0),
@@ -140,7 +140,7 @@ public:
     }
   }
 
-  /// Continuous deformation gradient F = H M_tot^-1 H_init^-1 (THEORY.md section 3).
+  /// Continuous deformation gradient F = H M_tot^-1 H_init^-1 (docs/theory.md §3).
   [[nodiscard]] mat3<T> deformation_gradient() const {
     const mat3<T> m_inv = unimodular_inverse(m_tot_).cast<T>();
     return h_ * m_inv * h_init_.inverse();
@@ -153,7 +153,7 @@ public:
            std::abs(h_(1, 2)) > threshold * h_(1, 1);
   }
 
-  /// Lattice reduction (THEORY.md section 3): yz first (c -= k b), then xz (c -= k a), then xy
+  /// Lattice reduction (docs/theory.md §3): yz first (c -= k b), then xz (c -= k a), then xy
   /// (b -= k a), k = round(tilt/length), repeated until every tilt is within half its length.
   /// Returns the unimodular M with H_new = H_old M (identity if nothing changed). Positions do not
   /// move: callers must map reduced coordinates with `apply_flip_to_reduced` and rebuild lists.

@@ -1,4 +1,4 @@
-// gdem/core/initial_state.hpp — random non-overlapping polydisperse spheres (THEORY.md section 1).
+// gdem/core/initial_state.hpp — random non-overlapping polydisperse spheres (docs/theory.md §1).
 //
 // Diameters uniform in [d_min, d_max] (paper: [0.9, 1.1] a), material density rho (reduced:
 // 6/pi, so a sphere of diameter a has mass 1), placed by random sequential insertion in a cubic

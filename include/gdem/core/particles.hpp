@@ -1,4 +1,4 @@
-// gdem/core/particles.hpp — particle storage, structure of arrays (THEORY.md section 1).
+// gdem/core/particles.hpp — particle storage, structure of arrays (docs/theory.md §1).
 //
 // Per particle: reduced position s (r = H s), peculiar velocity v' = p/m (velocity relative to the
 // affine flow L r), angular velocity w, force f, torque t, radius R, mass m, moment of inertia

@@ -2,7 +2,7 @@
 //
 // The scalar type is a template parameter everywhere (double by default; float compiles).
 // Vectors and tensors are Eigen fixed-size objects: a 3-vector is `vec3<T>`, a 3x3 tensor
-// `mat3<T>`. Tensor index convention (THEORY.md section 4): L_ij = dv_i / dx_j, so the velocity
+// `mat3<T>`. Tensor index convention (docs/theory.md §4): L_ij = dv_i / dx_j, so the velocity
 // field is v = L x.
 #pragma once
 

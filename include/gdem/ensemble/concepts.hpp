@@ -1,6 +1,6 @@
 // gdem/ensemble/concepts.hpp — the Ensemble concept: a rule for how the cell moves.
 //
-// The integrator (gdem/integrate/simulation.hpp; THEORY.md section 4, "Integrator") calls
+// The integrator (gdem/integrate/simulation.hpp; docs/theory.md §4, "Integrator") calls
 //   half_kick(ctx)          twice per step: ctx.phase = first at the start of the step, second
 //                           at its end, with the internal stress of the current state (stress
 //                           ensembles advance the cell momentum P_g by dt/2; prescribed-rate

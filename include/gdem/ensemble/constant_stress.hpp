@@ -1,4 +1,4 @@
-// gdem/ensemble/constant_stress.hpp — the paper's stress-controlled cell (THEORY.md section 4).
+// gdem/ensemble/constant_stress.hpp — the paper's stress-controlled cell (docs/theory.md §4).
 //
 // Parrinello–Rahman cell momentum with the MTK pair of terms. The three diagonal components are
 // driven by the same V (p_int - p_ext) (+ MTK) and stay equal (isotropic dilation,

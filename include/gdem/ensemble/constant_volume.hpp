@@ -1,4 +1,4 @@
-// gdem/ensemble/constant_volume.hpp — imposed velocity gradient (THEORY.md section 4 table).
+// gdem/ensemble/constant_volume.hpp — imposed velocity gradient (docs/theory.md §4 table).
 //
 // L is prescribed and upper triangular; H <- exp(L dt) H, particles follow the SLLOD equations
 // (dp/dt = f - L p, no MTK), with no walls: a contact across the periodic boundary sees the

@@ -1,5 +1,5 @@
 // gdem/ensemble/detail_barostat.hpp — the Parrinello–Rahman / Shinoda cell momentum shared by the
-// stress-controlled ensembles (THEORY.md section 4). Not a policy by itself: see
+// stress-controlled ensembles (docs/theory.md §4). Not a policy by itself: see
 // constant_stress.hpp, per_component_stress.hpp and pressure_shear_rate.hpp.
 //
 //   dP_g/dt = V (sigma_int - sigma_ext) + (1/(3N)) sum_i m_i |v'_i|^2 I     (masked, upper
@@ -29,7 +29,7 @@ struct stress_control {
   T shear_rate = T(0);   ///< imposed L_xy = dv_x/dy [1/time] (pressure_shear_rate only)
 };
 
-/// W_g = N kn a^2 / w_g^2 with w_g = w_factor sqrt(kn/m) (THEORY.md section 4).
+/// W_g = N kn a^2 / w_g^2 with w_g = w_factor sqrt(kn/m) (docs/theory.md §4).
 template <scalar T>
 T default_cell_mass(std::size_t n, T kn = T(1), T a = T(1), T m = T(1), T w_factor = T(2.2)) {
   const T wg = w_factor * std::sqrt(kn / m);
@@ -39,7 +39,7 @@ T default_cell_mass(std::size_t n, T kn = T(1), T a = T(1), T m = T(1), T w_fact
 /// The default cell mass for these particles: W_g = N kn a^2 / w_g^2 with w_g = w_factor
 /// sqrt(kn/m), m the mean particle mass and a the mean diameter. The stiffness cancels
 /// (W_g = N m a^2 / w_factor^2), so the same W_g serves every contact law; 0.207 N m a^2 with the
-/// default w_factor (THEORY.md section 4).
+/// default w_factor (docs/theory.md §4).
 template <scalar T>
 T default_cell_mass(const particles<T>& p, T w_factor = T(2.2)) {
   T m = 0, a = 0;
@@ -101,7 +101,7 @@ public:
     pg_(0, 2) += h * g(0, 2);
     pg_(1, 2) += h * g(1, 2);
     update_l();
-    // Work of the applied shear stress, dW/dt = V tau_ext (L_xy + L_yx) (THEORY.md section 4),
+    // Work of the applied shear stress, dW/dt = V tau_ext (L_xy + L_yx) (docs/theory.md §4),
     // accumulated once per step with the L and mid-step volume that the cell drift uses, so that
     // E_ext - W is conserved to the integrator's order.
     if (ctx.phase == kick_phase::first)

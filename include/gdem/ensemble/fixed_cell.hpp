@@ -1,4 +1,4 @@
-// gdem/ensemble/fixed_cell.hpp — the cell does not move (NVE; THEORY.md section 4 table).
+// gdem/ensemble/fixed_cell.hpp — the cell does not move (NVE; docs/theory.md §4 table).
 //
 // L = 0: particles follow plain velocity Verlet with rotations. For tests and preparation.
 // Protocol: uses_stress = false (the stress is computed on demand only); half_kick does nothing.

@@ -1,5 +1,5 @@
 // gdem/ensemble/per_component_stress.hpp — each diagonal stress component balanced on its own
-// (the paper's eq. 2.10d as printed; THEORY.md section 4).
+// (the paper's eq. 2.10d as printed; docs/theory.md §4).
 //
 // dP_ii/dt = V (sigma_ii - p_ext) + MTK; off-diagonal as constant_stress. Because the flow's
 // N0 = (2 s_zz - s_xx - s_yy)/2 < 0, the vorticity direction collapses: the simulation stops with

@@ -1,5 +1,5 @@
 // gdem/ensemble/pressure_shear_rate.hpp — pressure-controlled diagonal with an imposed shear rate
-// (THEORY.md section 4 table, "mixed").
+// (docs/theory.md §4 table, "mixed").
 //
 // Diagonal as constant_stress (isotropic dilation driven by V (p_int - p_ext) + MTK); L_xy =
 // shear_rate prescribed; xz and yz free as in constant_stress. Parameters: stress_control

@@ -1,5 +1,5 @@
 // gdem/fit/power_law.hpp — weighted nonlinear least squares for the rheological power laws of
-// THEORY.md section 7, with parameter standard errors, and the paper's Table 1.
+// docs/theory.md §7, with parameter standard errors, and the paper's Table 1.
 //
 // The four laws (I the paper's inertial number, gdem/measure/rheology.hpp):
 //   mu1 = mu1_0 + A1 I^alpha1          mu2 = mu2_0 + A2 (I^2)^alpha2
@@ -13,7 +13,7 @@
 // a few times at the current parameters (Orear 1982).
 // Covariance: C = (J^T W J)^-1 at the minimum, scaled by the reduced chi^2 = chi^2/(n - n_p)
 // (option; the brief's default); standard errors sqrt(diag C). The A's are strongly correlated with
-// the other parameters (THEORY.md section 7): compare fitted curves, not single numbers.
+// the other parameters (docs/theory.md §7): compare fitted curves, not single numbers.
 // Table 1 of Srivastava et al. (2020): only A1..A4 are tabulated, by mu_s.
 #pragma once
 
@@ -378,7 +378,7 @@ auto fit_power_law(rheology_law law, const R1& inertial, const R2& y) {
       std::span<const T>(std::ranges::data(y), std::ranges::size(y)));
 }
 
-// ---- Table 1 of Srivastava, Silbert, Grest & Lechman (2020), THEORY.md section 7 ---------------
+// ---- Table 1 of Srivastava, Silbert, Grest & Lechman (2020), docs/theory.md §7 ---------------
 
 struct table1_row {
   double mu_s; ///< sliding friction coefficient

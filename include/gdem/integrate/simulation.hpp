@@ -1,5 +1,5 @@
 // gdem/integrate/simulation.hpp — composes a contact law, an ensemble and a neighbour strategy
-// into the time-reversible step of THEORY.md section 4 ("Integrator", LAMMPS FixNH ordering).
+// into the time-reversible step of docs/theory.md §4 ("Integrator", LAMMPS FixNH ordering).
 //
 //   1  half-kick the cell momentum (ensemble) with the current internal stress;
 //   2  L from the ensemble; H_new = exp(L dt) H (the step is refused if the cell would collapse);
@@ -12,7 +12,7 @@
 //   complete); 9  internal stress; 10 half-kick the cell momentum.
 // With a fixed cell (L = 0) this is velocity Verlet with rotations (NVE).
 //
-// Internal stress (THEORY.md section 4), compressive positive, symmetrised:
+// Internal stress (docs/theory.md §4), compressive positive, symmetrised:
 //   sigma_int = (1/V) [ sum_contacts r_ij (x) f_ij + sum_i m_i v'_i (x) v'_i ].
 // Errors: invalid parameters throw parameter_error naming the parameter; a step that would leave
 // the cell too thin for the neighbour cutoff throws simulation_error *before* changing the state.
@@ -110,7 +110,7 @@ public:
       step();
   }
 
-  /// Lattice reduction now (THEORY.md section 3): positions do not move, lists are rebuilt.
+  /// Lattice reduction now (docs/theory.md §3): positions do not move, lists are rebuilt.
   bool flip() {
     const int_mat3 m = cell_.reduce();
     if (m == int_mat3::Identity())
@@ -320,7 +320,7 @@ public:
   [[nodiscard]] T energy() const {
     return translational_energy() + rotational_energy() + potential_energy();
   }
-  /// Extended energy: particle energy + the ensemble's cell terms (THEORY.md section 4).
+  /// Extended energy: particle energy + the ensemble's cell terms (docs/theory.md §4).
   [[nodiscard]] T extended_energy() const { return energy() + ens_.cell_energy(cell_); }
   /// sum_i m_i v'_i.
   [[nodiscard]] vec3<T> momentum() const {

@@ -26,7 +26,7 @@ struct step_options {
 };
 
 /// Throws parameter_error("run.dt") unless dt * omega_max <= max_dt_omega, with omega_max the
-/// fastest contact mode of the lightest possible pair (THEORY.md section 1).
+/// fastest contact mode of the lightest possible pair (docs/theory.md §1).
 template <contact_law Law>
 void check_time_step(const Law& law, const particles<typename Law::scalar_type>& p,
                      typename Law::scalar_type dt, typename Law::scalar_type max_dt_omega) {

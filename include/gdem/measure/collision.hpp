@@ -3,7 +3,7 @@
 // For a two-particle simulation, steps until the pair has touched and separated again, recording
 // the overlap delta = R_1 + R_2 - |r_12| every step. The contact time is the time between the
 // delta = 0 crossings, each located by linear interpolation between the bracketing steps; the
-// normal restitution is e_n = -(v_12 . n)_after / (v_12 . n)_before (THEORY.md section 1).
+// normal restitution is e_n = -(v_12 . n)_after / (v_12 . n)_before (docs/theory.md §1).
 #pragma once
 
 #include "gdem/integrate/simulation.hpp"

@@ -1,5 +1,5 @@
 // gdem/measure/contacts.hpp — force-bearing contacts, rattlers and coordination numbers
-// (THEORY.md section 5) from a contact list filled on sampling steps.
+// (docs/theory.md §5) from a contact list filled on sampling steps.
 //
 // Input: one contact_record per touching pair (i, j, unit normal n, signed normal force F_n as the
 // contact law returns it, damping included). On sampling steps the caller converts the output of

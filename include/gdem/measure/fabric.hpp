@@ -1,5 +1,5 @@
 // gdem/measure/fabric.hpp — deviatoric fabric tensor A, Na0 and the misalignment angle theta_c
-// (THEORY.md section 5).
+// (docs/theory.md §5).
 //
 //   A = (15/2) (<n n> - I/3) over the Nc network contacts (force-bearing, both ends non-rattlers;
 //       gdem/measure/contacts.hpp), normalised so that the contact-normal density is

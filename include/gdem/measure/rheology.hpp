@@ -1,7 +1,7 @@
 // gdem/measure/rheology.hpp — stress ratios and flow-type measures from a (block-averaged) stress
-// tensor sigma and velocity gradient L (THEORY.md section 5).
+// tensor sigma and velocity gradient L (docs/theory.md §5).
 //
-// Inputs: sigma, compressive positive (pressure-tensor convention, THEORY.md section 4), and
+// Inputs: sigma, compressive positive (pressure-tensor convention, docs/theory.md §4), and
 // L_ij = dv_i/dx_j. Both should be averaged over the same block; the ratios are nonlinear, so they
 // are computed from averages, not averaged per sample.
 //   D = (L + L^T)/2,  W = (L - L^T)/2,  gamma_dot = |D| = sqrt(D:D/2),  p = tr(sigma)/3
@@ -68,7 +68,8 @@ struct rheology_options {
   T min_inertial_number = T(1e-7);          ///< ... and I > this [-]
 };
 
-/// Everything section 5 derives from (sigma, L). Symbols in the comments are THEORY.md's.
+/// Everything section 5 derives from (sigma, L). Symbols in the comments are those of
+/// docs/theory.md.
 template <scalar T = double>
 struct rheology {
   mat3<T> strain_rate = mat3<T>::Zero(); ///< D = (L + L^T)/2

@@ -4,7 +4,7 @@
 // so the perpendicular distance between bin faces is >= r_c. For |r_ij| < r_c the reduced
 // separation obeys |ds_k| = |(H^-1 r_ij)_k| <= |r_ij| / width_k < 1/nb_k: partners lie in the same
 // or an adjacent bin (with periodic wrap). Valid for any cell with r_c below half the smallest
-// width, however tilted (THEORY.md section 3). With fewer than three bins along a direction the
+// width, however tilted (docs/theory.md §3). With fewer than three bins along a direction the
 // stencil is deduplicated, so each pair of bins, and hence each pair, is visited once.
 #pragma once
 

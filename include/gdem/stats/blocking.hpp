@@ -1,5 +1,5 @@
 // gdem/stats/blocking.hpp — standard error of the mean of a correlated series by blocking
-// (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)); THEORY.md section 6.
+// (Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989)); docs/theory.md §6.
 //
 // Level 0 is the series itself (n_0 = n samples). Level k+1 pair-averages level k,
 // x'_i = (x_{2i} + x_{2i+1})/2, dropping an odd last sample; block size B_k = 2^k samples. Per

@@ -1,5 +1,5 @@
 // gdem/stats/steady_state.hpp — where a run becomes statistically steady, judged from the drift of
-// its series rather than from a fixed step count (THEORY.md section 6).
+// its series rather than from a fixed step count (docs/theory.md §6).
 //
 // Criterion (drift test) for a series x on [s, n): split it into two equal halves with means m1, m2
 // and let se2 be the blocking standard error of the second half (gdem/stats/blocking.hpp). The
@@ -19,7 +19,7 @@
 // Shear: the slope of F_xy(t) is the shear rate, and its drift between the halves is the drift of
 // the mean of the per-interval rates (F_{i+1} - F_i)/(t_{i+1} - t_i), so the same test is applied
 // to those rates (rate i, i.e. interval [t_i, t_{i+1}], maps back to sample i). F must be the
-// continuous deformation gradient (THEORY.md section 3), never a flipped cell tilt.
+// continuous deformation gradient (docs/theory.md §3), never a flipped cell tilt.
 // The combined test for a run (phi and F_xy) returns the later of the two starts.
 #pragma once
 

@@ -65,7 +65,7 @@ struct kernel_view {
   mat3<T> l;
 };
 
-/// Pair geometry and kinematics for one contact (THEORY.md section 2), as the sampling passes
+/// Pair geometry and kinematics for one contact (docs/theory.md §2), as the sampling passes
 /// need it: r = r_ij (minimum image), dist = |r|; v_ij includes the affine term L r_ij when
 /// `affine`; spins only with NeedsSpin.
 template <bool NeedsSpin, scalar T>
@@ -263,7 +263,7 @@ private:
       detail::opaque(touch); // a register value: no branch on the comparison
       if constexpr (Law::has_history) {
         if constexpr (vec_history) {
-          // The spring resets when the contact opens (THEORY.md section 2). Only a pair that
+          // The spring resets when the contact opens (docs/theory.md §2). Only a pair that
           // touched at its last evaluation can have one (touched), so the springs of pairs
           // apart are neither read nor rewritten here; a pair changes state rarely, so this
           // branch is predictable (one on `touch` itself is not).
@@ -325,7 +325,7 @@ private:
     }
   }
 
-  /// 3. Geometry and law lane by lane (THEORY.md section 2): for a lane_contact_law a branch-free
+  /// 3. Geometry and law lane by lane (docs/theory.md §2): for a lane_contact_law a branch-free
   /// loop the compiler vectorises across contacts; otherwise law.evaluate() per contact. One
   /// division gives 1/|r|, 1/(R_i + R_j) and 1/(m_i + m_j); v_ij gets the affine term L r_ij.
   GDEM_ALWAYS_INLINE static void evaluate(const kernel_view<Law>& view, const cell_terms& l,

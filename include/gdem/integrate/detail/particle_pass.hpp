@@ -1,5 +1,5 @@
 // gdem/integrate/detail/particle_pass.hpp — the per-particle arithmetic of the step
-// (THEORY.md section 4) over a particle range [i0, i1): no threads, no policies.
+// (docs/theory.md §4) over a particle range [i0, i1): no threads, no policies.
 //
 //   kick_drift: v' <- S v' + h f/m,  w += h t/I,  s <- wrap(s + H_mid^-1 v' dt); zeroes f (and
 //               the torque with spin) for the force pass; returns max |ds|^2;
