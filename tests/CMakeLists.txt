@@ -37,5 +37,10 @@ if(GDEM_BUILD_EXAMPLES)
                                           $<TARGET_FILE:gdem-run>)
   add_test(NAME driver_cli_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/cli_run.sh
                                        $<TARGET_FILE:gdem-run>)
-  set_tests_properties(driver_cli_errors driver_cli_run PROPERTIES TIMEOUT 300)
+  add_test(NAME driver_cli_signals COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/cli_signals.sh
+                                       $<TARGET_FILE:gdem-run>)
+  add_test(NAME driver_cli_dump COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/cli_dump.sh
+                                     $<TARGET_FILE:gdem-run>)
+  set_tests_properties(driver_cli_errors driver_cli_run driver_cli_signals driver_cli_dump
+                       PROPERTIES TIMEOUT 300)
 endif()

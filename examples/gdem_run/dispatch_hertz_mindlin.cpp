@@ -1,9 +1,9 @@
 // gdem-run: instantiations for contact.law = hertz_mindlin (same kn, kt, gamma's as hooke,
 // scaled by sqrt(delta R_eff) inside the law; the time step is the Hookean one).
-#include "driver.hpp"
+#include "registry.hpp"
 
 namespace gdem_run {
-void run_hertz_mindlin(run_context& ctx) {
+void hertz_mindlin_entry::run(run_context& ctx) {
   const auto& c = ctx.su.cal;
   gdem::hertz_mindlin<T>::params p;
   p.kn = c.kn;
@@ -12,6 +12,6 @@ void run_hertz_mindlin(run_context& ctx) {
   p.gamma_t = c.gamma_t;
   p.mu_s = c.mu_s;
   p.lever = ctx.cfg.lever_arm == "radius" ? gdem::lever_arm::radius : gdem::lever_arm::proportional;
-  run_neighbour(ctx, gdem::hertz_mindlin<T>(p));
+  start(ctx, gdem::hertz_mindlin<T>(p));
 }
 } // namespace gdem_run

@@ -19,8 +19,12 @@
 
 #include <gdem/gdem.hpp>
 #include <gdem/io/checkpoint.hpp>
+#include <gdem/io/files.hpp>
 #include <gdem/io/json.hpp>
+#include <gdem/io/lammps_dump.hpp>
 
+#include <csignal>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -90,6 +94,11 @@ inline setup make_setup(const config& c) {
     s.particles = s.restart->p;
     s.cell = s.restart->cell;
     check_restart_particles(c, s.particles);
+    const auto& ph = s.restart->phase;
+    if (ph && ph->name == "production" && ph->steps >= c.steps)
+      throw gdem::parameter_error("run.steps", "the checkpoint has " + std::to_string(ph->steps) +
+                                                   " production steps already; run.steps counts "
+                                                   "them (pass a larger total)");
   } else {
     auto [p, cell] = gdem::random_packing<T>({.particles = c.particles,
                                               .volume_fraction = c.initial_volume_fraction,
@@ -107,16 +116,63 @@ inline setup make_setup(const config& c) {
   return s;
 }
 
-/// Refuse to overwrite earlier results unless asked; create the folder.
+/// The files a run writes into run.output (run.overwrite removes them all first).
+inline const std::vector<std::string>& output_files() {
+  static const std::vector<std::string> f{"thermo.csv",           "run.json",
+                                          "summary.json",         "state_final.txt",
+                                          "state_checkpoint.txt", "state_last_good.txt",
+                                          "dump.lammpstrj"};
+  return f;
+}
+
+/// run.restart names a file inside run.output: that run is resumed in place.
+inline bool resumes_in_place(const config& c) {
+  if (c.restart.empty())
+    return false;
+  std::error_code ec;
+  const fs::path dir = fs::absolute(c.restart, ec).parent_path();
+  return fs::exists(c.output, ec) && fs::equivalent(dir, fs::path(c.output), ec);
+}
+
+/// Refuse to overwrite earlier results unless asked (or resuming in place).
 inline void check_output(const config& c) {
   const fs::path out(c.output);
   if (fs::exists(out) && !fs::is_directory(out))
     throw gdem::parameter_error("run.output", "'" + c.output + "' exists and is not a folder");
+  if (resumes_in_place(c)) {
+    if (c.overwrite)
+      throw gdem::parameter_error("run.overwrite", "would remove the run.restart file that "
+                                                   "resumes the run in place");
+    return;
+  }
   if (!c.overwrite && (fs::exists(out / "thermo.csv") || fs::exists(out / "run.json")))
     throw gdem::parameter_error("run.output", "'" + c.output +
                                                   "' holds results of an earlier run; choose "
-                                                  "another folder or pass --run.overwrite=true");
+                                                  "another folder, pass --run.overwrite=true or "
+                                                  "resume it with --run.restart=" +
+                                                  c.output + "/state_checkpoint.txt");
 }
+
+/// SIGINT or SIGTERM received (the run stops after the current step).
+inline volatile std::sig_atomic_t stop_signal = 0;
+extern "C" inline void note_stop_signal(int sig) {
+  stop_signal = sig;
+  std::signal(sig, SIG_DFL); // a second signal ends the program at once
+}
+inline void install_signal_handlers() {
+  std::signal(SIGINT, note_stop_signal);
+  std::signal(SIGTERM, note_stop_signal);
+}
+
+/// Raised after a signal, once the state is checkpointed.
+struct interrupted : std::runtime_error {
+  int signal;
+  interrupted(const std::string& what, int sig) : std::runtime_error(what), signal(sig) {}
+};
+
+/// Largest overlap at the start of production, in mean diameters, above which a run refuses
+/// (without run.allow_overlap).
+inline constexpr T overlap_bound = 0.05;
 
 /// State shared by the phases of one run.
 struct run_context {
@@ -124,17 +180,24 @@ struct run_context {
   const setup& su;
   gdem::io::json& meta;
   progress prog;
-  std::ofstream thermo;
-  std::vector<sample> production;
+  gdem::io::line_file thermo;
+  bool opened = false;   ///< outputs created: an error from here on is recorded in run.json
+  bool in_place = false; ///< resuming the run in run.output
   std::uint64_t global_step = 0;
   T time_offset = 0;
+  // Where the run is in its protocol (the checkpoint's phase line).
+  std::string phase = "preparation";
+  std::uint64_t phase_steps = 0, phase_target = 0;
+  gdem::mat3<T> f_offset = gdem::mat3<T>::Identity(); ///< F at the start of this production part
   // Last good state (particles, cell, cell momentum, springs), refreshed at every sample.
   gdem::io::checkpoint<T> good;
-  bool good_in_production = false;
   std::uint64_t last_checkpoint = 0; ///< global step of the last state_checkpoint.txt
+  gdem::io::line_file dump;          ///< dump.lammpstrj (run.dump_every > 0)
 
   run_context(const config& c, const setup& s, gdem::io::json& m)
       : cfg(c), su(s), meta(m), prog(c.progress) {}
+
+  [[nodiscard]] fs::path out(const char* name) const { return fs::path(cfg.output) / name; }
 
   /// Integrator settings from the config: time step, threads, spatial sorting.
   [[nodiscard]] gdem::step_options<T> step_opts() const {
@@ -145,26 +208,106 @@ struct run_context {
     return o;
   }
 
-  void write_meta() const {
-    std::ofstream((fs::path(cfg.output) / "run.json").string()) << meta.dump();
+  void write_meta() const { gdem::io::write_atomically(out("run.json").string(), meta.dump()); }
+
+  /// Create run.output and thermo.csv (run.overwrite: remove an earlier run's files first;
+  /// resuming in place: keep the rows up to the checkpoint's step and append after them).
+  void open_outputs() {
+    fs::create_directories(cfg.output);
+    if (cfg.overwrite)
+      for (const auto& f : output_files()) {
+        fs::remove(fs::path(cfg.output) / f);
+        fs::remove(fs::path(cfg.output) / (f + ".tmp"));
+      }
+    const std::string th = out("thermo.csv").string();
+    in_place = resumes_in_place(cfg) && fs::exists(th);
+    if (in_place) {
+      const std::uint64_t upto = su.restart->step;
+      gdem::io::keep_lines(th, [&](const std::string& line, std::size_t k) {
+        return k == 0 ? line + "\n" == thermo_header()
+                      : std::strtoull(line.c_str(), nullptr, 10) <= upto;
+      });
+      thermo.open(th, false);
+    } else {
+      thermo.open(th, true);
+      thermo.write(thermo_header());
+    }
+    if (cfg.dump_every > 0) {
+      const std::string du = out("dump.lammpstrj").string();
+      if (in_place && fs::exists(du)) // frames past the checkpoint's step go
+        keep_frames(du, su.restart->step);
+      dump.open(du, !in_place);
+    }
+    meta["status"] = "running";
+    write_meta();
+    opened = true;
   }
 
-  /// Keep the state as the last good one; in production, also write state_checkpoint.txt at
-  /// the first sample at or after each multiple of run.checkpoint_every (a restart runs
-  /// production, so preparation states are not offered as checkpoints).
+  [[nodiscard]] gdem::io::checkpoint<T> capture_state(const auto& sim) const {
+    auto ck = gdem::io::make_checkpoint(sim, time_offset + sim.time(), global_step);
+    ck.phase = typename gdem::io::checkpoint<T>::run_phase{phase, phase_steps, phase_target};
+    if (phase == "production")
+      ck.deformation = gdem::mat3<T>(sim.cell().deformation_gradient() * f_offset);
+    return ck;
+  }
+
+  /// Drop the frames of dump.lammpstrj after `upto` (and a cut last frame).
+  static void keep_frames(const std::string& path, std::uint64_t upto) {
+    std::ifstream in(path);
+    std::string text, frame, line, prev;
+    bool keep = false, complete = false;
+    auto close_frame = [&] {
+      if (keep && complete)
+        text += frame;
+      frame.clear();
+    };
+    while (std::getline(in, line)) {
+      if (line == "ITEM: TIMESTEP")
+        close_frame();
+      if (prev == "ITEM: TIMESTEP")
+        keep = std::strtoull(line.c_str(), nullptr, 10) <= upto;
+      complete = !in.eof(); // the last line has its newline
+      frame += line + "\n";
+      prev = line;
+    }
+    close_frame();
+    in.close();
+    gdem::io::write_atomically(path, text);
+  }
+
+  /// A dump frame every run.dump_every steps (global step count).
   template <class Sim>
-  void remember(const Sim& sim, bool production = false) {
-    good = gdem::io::make_checkpoint(sim, time_offset + sim.time(), global_step);
-    good_in_production = production;
+  void snapshot(const Sim& sim) {
+    if (cfg.dump_every > 0 && global_step % cfg.dump_every == 0)
+      dump.write(gdem::io::lammps_dump_frame(sim.state(), sim.cell(), global_step));
+  }
+
+  /// Keep the state as the last good one, and write state_checkpoint.txt at the first sample at
+  /// or after each multiple of run.checkpoint_every.
+  template <class Sim>
+  void remember(const Sim& sim) {
+    good = capture_state(sim);
     const std::uint64_t every = cfg.checkpoint_every;
-    if (production && every > 0 && global_step / every > last_checkpoint / every) {
-      gdem::io::write_checkpoint((fs::path(cfg.output) / "state_checkpoint.txt").string(), good);
+    if (every > 0 && global_step / every > last_checkpoint / every) {
+      gdem::io::write_checkpoint(out("state_checkpoint.txt").string(), good);
       last_checkpoint = global_step;
     }
   }
 
+  /// After every step: on SIGINT or SIGTERM, checkpoint the current state and stop.
+  template <class Sim>
+  void poll(const Sim& sim) {
+    if (stop_signal == 0)
+      return;
+    const int sig = stop_signal;
+    gdem::io::write_checkpoint(out("state_checkpoint.txt").string(), capture_state(sim));
+    throw interrupted(std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + " at step " +
+                          std::to_string(global_step) + " (" + phase + ")",
+                      sig);
+  }
+
   /// run.restart: give `sim` (built from the checkpoint's particles and cell) its springs and
-  /// cell momentum, and continue the step count and time from the checkpoint.
+  /// cell momentum, and continue the step count, time, phase and F from the checkpoint.
   template <class Sim>
   void resume(Sim& sim) {
     const auto& ck = *su.restart;
@@ -172,33 +315,43 @@ struct run_context {
     global_step = ck.step;
     last_checkpoint = ck.step;
     time_offset = ck.time;
+    phase = ck.phase ? ck.phase->name : "production";
+    phase_steps = ck.phase ? ck.phase->steps : 0;
+    phase_target = ck.phase ? ck.phase->target : 0;
+    if (ck.deformation)
+      f_offset = *ck.deformation;
     auto& m = meta["restart_result"];
     m["file"] = cfg.restart;
+    m["in_place"] = in_place;
     m["step"] = ck.step;
     m["time"] = ck.time;
+    m["phase"] = phase;
+    m["steps_in_phase"] = phase_steps;
     m["contacts_in_file"] = ck.contacts.size();
     m["springs_restored"] = r.contacts;
     m["cell_momentum_in_file"] = ck.cell_momentum.has_value();
     m["cell_momentum_restored"] = r.cell_momentum;
     m["particles"] = ck.p.size();
-    remember(sim, true);
+    good = capture_state(sim);
   }
 
   template <class Sim>
-  sample record(const Sim& sim, int phase, bool runaway_checks = false) {
+  sample record(const Sim& sim, int phase_id, bool runaway_checks = false) {
     sample s = observe(sim, su.mean_diameter, cfg.density);
-    if (phase == 1)
+    if (phase_id == 1) {
       observe_microstructure(sim, s);
+      s.f = s.f * f_offset;
+    }
     s.step = global_step;
     s.time += time_offset;
-    s.phase = phase;
-    write_row(thermo, s);
+    s.phase = phase_id;
+    thermo.write(format_row(s));
     if (!s.sigma.allFinite() || !std::isfinite(s.e_kin))
       throw run_failure("non-finite stress or kinetic energy at step " +
                         std::to_string(global_step));
     if (runaway_checks)
       check_runaway(s); // before remember(): the last good state stays the previous sample
-    remember(sim, phase == 1);
+    remember(sim);
     return s;
   }
 
@@ -220,41 +373,84 @@ struct run_context {
     }
   }
 
+  /// The largest overlap at the start of production: refused above overlap_bound mean
+  /// diameters, unless run.allow_overlap (then a warning in run.json).
+  template <class Sim>
+  void check_overlap(const Sim& sim) {
+    std::vector<typename Sim::contact_sample> raw;
+    sim.sample_contacts(raw);
+    T worst = 0;
+    const auto& p = sim.state();
+    for (const auto& c : raw)
+      worst = std::max(worst, p.radius[c.i] + p.radius[c.j] - c.branch.norm());
+    worst /= su.mean_diameter;
+    meta["production_start"]["max_overlap_over_diameter"] = worst;
+    if (worst <= overlap_bound)
+      return;
+    std::ostringstream os;
+    os << "largest overlap at the start of production is " << worst
+       << " mean diameters, above the bound " << overlap_bound
+       << " (the packing is too dense for the contact stiffness)";
+    if (!cfg.allow_overlap)
+      throw run_failure(os.str() + "; pass --run.allow_overlap=true to run anyway");
+    std::cerr << "gdem-run: warning: " << os.str() << "\n";
+    meta["warnings"].push_back(os.str());
+  }
+
   /// Write the last good state and the diagnosis.
   void fail(const std::string& diagnosis) {
-    const fs::path out(cfg.output);
-    gdem::io::write_checkpoint((out / "state_last_good.txt").string(), good);
+    gdem::io::write_checkpoint(out("state_last_good.txt").string(), good);
     meta["status"] = "failed";
     meta["diagnosis"] = diagnosis;
     meta["last_good_state"] = "state_last_good.txt";
     meta["last_good_step"] = good.step;
-    meta["last_good_phase"] = good_in_production ? "production" : "preparation";
+    meta["last_good_phase"] = good.phase ? good.phase->name : "preparation";
     write_meta();
   }
 };
 
-/// Production loop, generic in the simulation type.
+/// Production loop, generic in the simulation type: up to run.steps production steps in total
+/// (a resumed production continues from the checkpoint's count).
 template <class Sim>
-void produce(Sim& sim, run_context& ctx, bool stress_controlled) {
+void produce(Sim& sim, run_context& ctx, bool stress_controlled, bool resumed = false) {
   const auto& c = ctx.cfg;
+  std::uint64_t k0 = 0;
+  if (resumed && ctx.phase == "production") {
+    k0 = ctx.phase_steps;
+  } else {
+    ctx.phase = "production";
+    ctx.phase_steps = ctx.phase_target = 0;
+    ctx.f_offset.setIdentity();
+  }
+  if (k0 >= c.steps)
+    throw gdem::parameter_error("run.steps", "the checkpoint has " + std::to_string(k0) +
+                                                 " production steps already; run.steps counts "
+                                                 "them (pass a larger total)");
   sim.reset_deformation_reference();
+  if (k0 == 0 || !resumed)
+    ctx.check_overlap(sim);
   ctx.prog.begin("shear", c.steps);
-  ctx.record(sim, 1);
-  for (std::uint64_t k = 1; k <= c.steps; ++k) {
+  if (!(resumed && ctx.in_place))
+    ctx.record(sim, 1);
+  for (std::uint64_t k = k0 + 1; k <= c.steps; ++k) {
     sim.step();
     ++ctx.global_step;
+    ctx.phase_steps = k;
     if (k % c.sample_every == 0 || k == c.steps) {
       const sample s = ctx.record(sim, 1, stress_controlled);
-      ctx.production.push_back(s);
       ctx.prog.update(k, s.phi, s.inertial, s.mu1, k == c.steps);
     }
+    ctx.snapshot(sim);
+    ctx.poll(sim);
   }
+  if (c.dump_every > 0 && ctx.global_step % c.dump_every != 0) // the final state, off the grid
+    ctx.dump.write(gdem::io::lammps_dump_frame(sim.state(), sim.cell(), ctx.global_step));
   ctx.prog.end();
 }
 
 /// Jammed: over the last `window` samples, mean p within 5% of p_ext, phi drifting by less than
 /// 2e-3 (relative) between the window's halves, and velocity fluctuations below 0.1 sqrt(p/rho).
-inline bool jammed(const std::vector<sample>& s, std::size_t window, T p_ext, T density,
+inline bool jammed(const std::deque<sample>& s, std::size_t window, T p_ext, T density,
                    std::size_t n, T mean_mass) {
   if (s.size() < window)
     return false;
@@ -280,34 +476,37 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
   const auto& c = ctx.cfg;
   const bool imposed_rate = std::is_same_v<Ensemble, gdem::pressure_shear_rate<T>>;
   const T tau = imposed_rate ? T(0) : c.shear_stress_ratio * c.pressure;
-  const bool compress_first = c.preparation == "compress_then_shear";
-  gdem::stress_control<T> sc{c.pressure, compress_first ? T(0) : tau, ctx.su.cell_mass,
-                             (imposed_rate && !compress_first) ? c.shear_rate : T(0)};
-  if (ctx.su.restart) { // production only, with the applied stress (or rate) on
-    sc.shear_stress = tau;
-    sc.shear_rate = imposed_rate ? c.shear_rate : T(0);
-    gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, Ensemble(sc), nb, ctx.step_opts());
-    ctx.resume(sim);
-    produce(sim, ctx, true);
-    return;
-  }
+  const bool resumed = ctx.su.restart.has_value();
+  const bool in_preparation =
+      c.preparation == "compress_then_shear" &&
+      (!resumed || (ctx.su.restart->phase && ctx.su.restart->phase->name == "preparation"));
+  gdem::stress_control<T> sc{c.pressure, in_preparation ? T(0) : tau, ctx.su.cell_mass,
+                             (imposed_rate && !in_preparation) ? c.shear_rate : T(0)};
   gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, Ensemble(sc), nb, ctx.step_opts());
-  ctx.remember(sim);
-  if (compress_first) {
+  if (resumed)
+    ctx.resume(sim);
+  else
+    ctx.remember(sim);
+  if (in_preparation) {
+    ctx.phase = "preparation";
     ctx.prog.begin("compress", c.preparation_max_steps);
-    std::vector<sample> prep;
+    std::deque<sample> prep; // the jammed test's window (restarted by a resume)
     const std::size_t window = std::max<std::size_t>(20, 4000 / c.sample_every);
     bool done = false;
-    std::uint64_t k = 0;
+    std::uint64_t k = ctx.phase_steps;
     while (k < c.preparation_max_steps && !done) {
       sim.step();
       ++ctx.global_step;
-      ++k;
+      ctx.phase_steps = ++k;
       if (k % c.sample_every == 0) {
         prep.push_back(ctx.record(sim, 0));
-        done = jammed(prep, window, c.pressure, c.density, c.particles, ctx.su.mean_mass);
+        if (prep.size() > window)
+          prep.pop_front();
+        done = jammed(prep, window, c.pressure, c.density, sim.state().size(), ctx.su.mean_mass);
         ctx.prog.update(k, prep.back().phi, prep.back().inertial, prep.back().mu1, done);
       }
+      ctx.snapshot(sim);
+      ctx.poll(sim);
     }
     ctx.prog.end();
     ctx.meta["preparation_result"]["steps"] = k;
@@ -321,48 +520,66 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
       sim.ensemble().set_shear_rate(c.shear_rate);
     else
       sim.ensemble().set_applied(c.pressure, tau);
+    produce(sim, ctx, true);
+    return;
   }
-  produce(sim, ctx, true);
+  produce(sim, ctx, true, resumed);
 }
 
 /// constant_volume: compression at an imposed isotropic rate, relaxation, then simple shear.
 template <class Law, class Neighbour>
 void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
   const auto& c = ctx.cfg;
-  if (ctx.su.restart) { // simple shear of the checkpoint's cell at its volume
+  const auto& ck = ctx.su.restart;
+  if (ck && !(ck->phase && ck->phase->name == "preparation")) {
     gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, gdem::constant_volume<T>(c.shear_rate),
                          nb, ctx.step_opts());
     ctx.resume(sim);
-    produce(sim, ctx, false);
+    produce(sim, ctx, false, true);
     return;
   }
   const T dt = ctx.su.cal.dt;
-  const T phi0 = ctx.su.particles.total_solid_volume() / ctx.su.cell.volume();
-  // phi(t) = phi0 exp(3 rate t): choose the step count, then the rate that lands exactly.
+  const T phi_start = ctx.su.particles.total_solid_volume() / ctx.su.cell.volume();
   const T target = c.volume_fraction;
-  const auto n_comp = static_cast<std::uint64_t>(
-      std::ceil(std::log(target / phi0) / (3 * c.compression_rate * dt)));
-  const T rate = std::log(target / phi0) / (3 * T(n_comp) * dt);
+  // phi(t) = phi0 exp(3 rate t): choose the step count, then the rate that lands exactly.
+  std::uint64_t k0 = 0, n_comp = 0;
+  if (ck) {
+    k0 = ck->phase->steps;
+    n_comp = ck->phase->target;
+  } else {
+    n_comp = static_cast<std::uint64_t>(
+        std::ceil(std::log(target / phi_start) / (3 * c.compression_rate * dt)));
+  }
+  const T rate = k0 < n_comp ? std::log(target / phi_start) / (3 * T(n_comp - k0) * dt) : T(0);
   gdem::simulation prep(ctx.su.particles, ctx.su.cell, law,
                         gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()), nb,
                         ctx.step_opts());
+  ctx.phase = "preparation";
+  ctx.phase_target = n_comp;
+  if (ck)
+    ctx.resume(prep);
+  else
+    ctx.remember(prep);
   const std::uint64_t n_relax = 5000;
   ctx.prog.begin("compress", n_comp + n_relax);
-  for (std::uint64_t k = 1; k <= n_comp + n_relax; ++k) {
+  for (std::uint64_t k = k0 + 1; k <= n_comp + n_relax; ++k) {
     if (k == n_comp + 1)
       prep.ensemble().set_velocity_gradient(gdem::mat3<T>::Zero());
     prep.step();
     ++ctx.global_step;
+    ctx.phase_steps = k;
     if (k % c.sample_every == 0) {
       const sample s = ctx.record(prep, 0);
       ctx.prog.update(k, s.phi, s.inertial, s.mu1);
     }
+    ctx.snapshot(prep);
+    ctx.poll(prep);
   }
   ctx.prog.end();
   ctx.meta["preparation_result"]["steps"] = n_comp + n_relax;
   ctx.meta["preparation_result"]["compression_rate"] = rate;
   ctx.meta["preparation_result"]["phi"] = prep.solid_volume_fraction();
-  ctx.time_offset = prep.time();
+  ctx.time_offset += prep.time();
   gdem::simulation sim(prep.state(), prep.cell(), law, gdem::constant_volume<T>(c.shear_rate), nb,
                        ctx.step_opts());
   produce(sim, ctx, false);
@@ -372,43 +589,10 @@ template <class Law, class Neighbour>
 void run_fixed(run_context& ctx, const Law& law, const Neighbour& nb) {
   gdem::simulation sim(ctx.su.particles, ctx.su.cell, law, gdem::fixed_cell<T>{}, nb,
                        ctx.step_opts());
-  if (ctx.su.restart)
+  const bool resumed = ctx.su.restart.has_value();
+  if (resumed)
     ctx.resume(sim);
-  produce(sim, ctx, false);
+  produce(sim, ctx, false, resumed);
 }
-
-/// Dispatch on the ensemble name (the neighbour strategy and law are already chosen).
-template <class Law, class Neighbour>
-void run_ensemble(run_context& ctx, const Law& law, const Neighbour& nb) {
-  const std::string& e = ctx.cfg.type;
-  if (e == "constant_stress")
-    run_stress<Law, gdem::constant_stress<T>>(ctx, law, nb);
-  else if (e == "per_component_stress")
-    run_stress<Law, gdem::per_component_stress<T>>(ctx, law, nb);
-  else if (e == "pressure_shear_rate")
-    run_stress<Law, gdem::pressure_shear_rate<T>>(ctx, law, nb);
-  else if (e == "constant_volume")
-    run_volume(ctx, law, nb);
-  else
-    run_fixed(ctx, law, nb);
-}
-
-template <class Law>
-void run_neighbour(run_context& ctx, const Law& law) {
-  const std::string& s = ctx.cfg.strategy;
-  if (s == "nested_verlet_list")
-    run_ensemble(ctx, law, gdem::nested_verlet_list<T>(ctx.cfg.skin, ctx.cfg.inner_skin));
-  else if (s == "verlet_list")
-    run_ensemble(ctx, law, gdem::verlet_list<T>(ctx.cfg.skin));
-  else if (s == "linked_cells")
-    run_ensemble(ctx, law, gdem::linked_cells<T>{});
-  else
-    run_ensemble(ctx, law, gdem::all_pairs<T>{});
-}
-
-// One translation unit per contact law (dispatch_<law>.cpp) keeps compile times parallel.
-void run_hooke(run_context& ctx);
-void run_frictionless(run_context& ctx);
-void run_hertz_mindlin(run_context& ctx);
 
 } // namespace gdem_run

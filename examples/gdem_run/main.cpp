@@ -6,10 +6,11 @@
 //
 // Writes into run.output: thermo.csv (one row per sample), run.json (parameters, derived values,
 // units, conventions, status), summary.json (steady means and errors), state_final.txt (and
-// state_checkpoint.txt every run.checkpoint_every steps); run.restart continues from any of them.
-// Exit status: 0 success; 1 bad configuration (nothing written); 3 the run failed (diagnosis in
-// run.json, last good state in state_last_good.txt); 2 any other error.
-#include "driver.hpp"
+// state_checkpoint.txt every run.checkpoint_every steps and on SIGINT/SIGTERM); run.restart
+// continues from any of them. Exit status: 0 success; 1 bad configuration (nothing written);
+// 2 any other error; 3 the run failed (diagnosis in run.json, last good state in
+// state_last_good.txt); 130 / 143 stopped by SIGINT / SIGTERM (state_checkpoint.txt resumes it).
+#include "registry.hpp"
 
 #include <cstdio>
 #include <iostream>
@@ -54,59 +55,99 @@ gdem::io::json parameters_json(const config& c) {
   j["run.min_volume_fraction"] = c.min_volume_fraction;
   j["run.restart"] = c.restart;
   j["run.checkpoint_every"] = c.checkpoint_every;
+  j["run.allow_overlap"] = c.allow_overlap;
+  j["run.dump_every"] = c.dump_every;
   return j;
 }
 
-void check_law_time_step(const config& c, const setup& su, T limit);
-
-/// Checks that need the built system (time step against the fastest mode, cutoff against the
-/// cell), done before anything is written.
+/// Checks that need the built system (cutoff against the cell), done before anything is
+/// written; the time step is checked against the law by start() (registry.hpp).
 void validate_system(const config& c, const setup& su) {
   const T cutoff =
       2 * su.particles.max_radius() +
       (c.strategy == "verlet_list" || c.strategy == "nested_verlet_list" ? c.skin : 0.0);
   su.cell.check_cutoff(cutoff, "neighbour.cutoff");
-  const T limit = gdem::step_options<T>{}.max_dt_omega;
-  try {
-    check_law_time_step(c, su, limit);
-  } catch (const gdem::parameter_error& e) {
-    throw gdem::parameter_error("run.dt_over_tc", e.what());
+}
+
+/// Bytes per particle of a run, measured as the peak resident size of gdem-run over N
+/// (docs/gdem-run.md, "Memory"), with a margin.
+constexpr double bytes_per_particle = 4096;
+
+/// MemAvailable of /proc/meminfo in bytes (0 when unknown).
+double available_memory() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kib = 0;
+  std::string unit;
+  while (in >> key >> kib >> unit)
+    if (key == "MemAvailable:")
+      return kib * 1024;
+  return 0;
+}
+
+/// Refuse, before allocating, a run that does not fit into the machine's available memory.
+void check_memory(const config& c) {
+  if (!c.restart.empty())
+    return; // the file's particles are read (and counted) first
+  const double need = bytes_per_particle * double(c.particles);
+  const double have = available_memory();
+  if (have > 0 && need > have) {
+    std::ostringstream os;
+    os.precision(3);
+    os << c.particles << " particles need about " << need / (1 << 30) << " GiB, more than the "
+       << have / (1 << 30) << " GiB available";
+    throw gdem::parameter_error("system.particles", os.str());
   }
 }
 
-void check_law_time_step(const config& c, const setup& su, T limit) {
-  if (c.law == "hooke")
-    gdem::check_time_step(gdem::hooke<T>(gdem::to_hooke_params(su.cal)), su.particles, su.cal.dt,
-                          limit);
-  else if (c.law == "frictionless")
-    gdem::check_time_step(gdem::frictionless<T>({su.cal.kn, su.cal.gamma_n}), su.particles,
-                          su.cal.dt, limit);
-  else {
-    gdem::hertz_mindlin<T>::params p;
-    p.kn = su.cal.kn;
-    p.kt = su.cal.kt;
-    gdem::check_time_step(gdem::hertz_mindlin<T>(p), su.particles, su.cal.dt, limit);
+/// The steady-state summary from thermo.csv's production rows (at most max_samples kept: beyond,
+/// every other row is dropped and the stride doubles).
+std::vector<sample> production_rows(const std::string& path, std::size_t max_samples = 1 << 17) {
+  std::ifstream in(path);
+  std::vector<sample> rows;
+  std::string line;
+  std::size_t stride = 1, seen = 0;
+  std::getline(in, line); // header
+  while (std::getline(in, line)) {
+    sample s;
+    if (!parse_row(line, s) || s.phase != 1)
+      continue;
+    if (seen++ % stride != 0)
+      continue;
+    rows.push_back(s);
+    if (rows.size() >= max_samples) {
+      std::size_t w = 0;
+      for (std::size_t r = 0; r < rows.size(); r += 2)
+        rows[w++] = rows[r];
+      rows.resize(w);
+      stride *= 2;
+      seen = 1; // the row just kept is at the new stride's origin
+    }
   }
+  return rows;
 }
 
 } // namespace gdem_run
 
 int main(int argc, char** argv) {
   using namespace gdem_run;
+  install_signal_handlers();
   config cfg;
   setup su;
+  const catalogue cat = make_catalogue();
+  const auto config_error = [](const char* what) {
+    std::cerr << "gdem-run: configuration error: " << what << "\n";
+    return 1;
+  };
   try {
-    if (!parse(argc, argv, cfg, std::cout))
+    if (!parse(argc, argv, cfg, cat, std::cout))
       return 0;
+    check_memory(cfg);
     su = make_setup(cfg);
     validate_system(cfg, su);
     check_output(cfg);
-  } catch (const gdem::parameter_error& e) {
-    std::cerr << "gdem-run: configuration error: " << e.what() << "\n";
-    return 1;
   } catch (const std::exception& e) {
-    std::cerr << "gdem-run: configuration error: " << e.what() << "\n";
-    return 1;
+    return config_error(e.what());
   }
 
   gdem::io::json meta = gdem::io::json::make_object();
@@ -151,45 +192,59 @@ int main(int argc, char** argv) {
   conv["thermo_phase"] = "0 = preparation, 1 = production";
 
   run_context ctx(cfg, su, meta);
+  // Errors before the outputs are opened are configuration errors (nothing written); after,
+  // every error is recorded in run.json.
+  const auto failed = [&](const char* status, const std::string& why, int code) {
+    std::cerr << "\ngdem-run: " << (code == 3 ? "run failed: " : "error: ") << why << "\n";
+    try {
+      if (code == 3)
+        ctx.fail(why);
+      else {
+        meta["status"] = status;
+        meta["diagnosis"] = why;
+        ctx.write_meta();
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "gdem-run: cannot record the failure: " << e.what() << "\n";
+    }
+    return code;
+  };
   try {
-    std::filesystem::create_directories(cfg.output);
+    run_law(ctx);
+    ctx.thermo.close();
+    gdem::io::write_checkpoint(ctx.out("state_final.txt").string(), ctx.good);
+    summary_options so;
+    so.diameter = su.mean_diameter;
+    so.density = cfg.density;
+    const gdem::io::json summary =
+        summarise(production_rows(ctx.out("thermo.csv").string()), meta["parameters"], so);
+    gdem::io::write_atomically(ctx.out("summary.json").string(), summary.dump());
+    meta["status"] = "completed";
     ctx.write_meta();
-    ctx.thermo.open((fs::path(cfg.output) / "thermo.csv").string());
-    if (!ctx.thermo)
-      throw std::runtime_error("cannot write " + cfg.output + "/thermo.csv");
-    write_header(ctx.thermo);
-    if (cfg.law == "hooke")
-      run_hooke(ctx);
-    else if (cfg.law == "frictionless")
-      run_frictionless(ctx);
-    else
-      run_hertz_mindlin(ctx);
-  } catch (const gdem::simulation_error& e) {
-    ctx.thermo.flush();
-    std::cerr << "\ngdem-run: run failed: " << e.what() << "\n";
-    ctx.fail(e.what());
-    return 3;
-  } catch (const run_failure& e) {
-    ctx.thermo.flush();
-    std::cerr << "\ngdem-run: run failed: " << e.what() << "\n";
-    ctx.fail(e.what());
-    return 3;
-  } catch (const std::exception& e) {
-    std::cerr << "\ngdem-run: error: " << e.what() << "\n";
-    meta["status"] = "error";
+  } catch (const interrupted& e) {
+    std::cerr << "\ngdem-run: interrupted: " << e.what() << "; state in "
+              << ctx.out("state_checkpoint.txt").string() << "\n";
+    meta["status"] = "interrupted";
     meta["diagnosis"] = e.what();
-    ctx.write_meta();
-    return 2;
+    meta["resume_with"] = "--run.restart=" + ctx.out("state_checkpoint.txt").string();
+    try {
+      ctx.write_meta();
+    } catch (const std::exception&) {
+    }
+    return 128 + e.signal;
+  } catch (const gdem::simulation_error& e) {
+    return ctx.opened ? failed("failed", e.what(), 3) : config_error(e.what());
+  } catch (const run_failure& e) {
+    return failed("failed", e.what(), 3);
+  } catch (const std::exception& e) {
+    if (!ctx.opened)
+      return config_error(e.what());
+    return failed("failed", e.what(), 2);
+  } catch (...) {
+    if (!ctx.opened)
+      return config_error("unknown exception");
+    return failed("failed", "unknown exception", 2);
   }
-  ctx.thermo.close();
-  gdem::io::write_checkpoint((fs::path(cfg.output) / "state_final.txt").string(), ctx.good);
-  summary_options so;
-  so.diameter = su.mean_diameter;
-  so.density = cfg.density;
-  const gdem::io::json summary = summarise(ctx.production, meta["parameters"], so);
-  std::ofstream((fs::path(cfg.output) / "summary.json").string()) << summary.dump();
-  meta["status"] = "completed";
-  ctx.write_meta();
   std::fprintf(stdout, "gdem-run: completed %llu steps; results in %s\n",
                static_cast<unsigned long long>(ctx.global_step), cfg.output.c_str());
   return 0;

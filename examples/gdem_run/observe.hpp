@@ -8,7 +8,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <ostream>
+#include <string>
 #include <vector>
 
 namespace gdem_run {
@@ -75,22 +77,25 @@ sample observe(const Sim& sim, double mean_diameter, double density) {
   return s;
 }
 
-inline void write_header(std::ostream& os) {
-  os << "step,time,phase,phi,p,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,sigma_yz,"
-        "L_xx,L_xy,L_xz,L_yx,L_yy,L_yz,L_zx,L_zy,L_zz,gamma_dot,I,mu1,"
-        "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,touching,Z,Z2,Na0,E_kin,volume,"
-        "flips,rebuilds\n";
+inline const char* thermo_header() {
+  return "step,time,phase,phi,p,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,sigma_yz,"
+         "L_xx,L_xy,L_xz,L_yx,L_yy,L_yz,L_zx,L_zy,L_zz,gamma_dot,I,mu1,"
+         "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,touching,Z,Z2,Na0,E_kin,volume,"
+         "flips,rebuilds,A_xx,A_xy,A_xz,A_yy,A_yz,A_zz\n";
 }
 
-inline void write_row(std::ostream& os, const sample& s) {
+/// One thermo.csv row, newline included (written to the file with one call, never cut).
+inline std::string format_row(const sample& s) {
+  std::string os;
   char buf[64];
   auto num = [&](double x) {
     std::snprintf(buf, sizeof buf, ",%.10g", x);
-    os << buf;
+    os += buf;
   };
-  os << s.step;
+  auto count = [&](std::uint64_t n) { os += ',' + std::to_string(n); };
+  os += std::to_string(s.step);
   num(s.time);
-  os << ',' << s.phase;
+  count(std::uint64_t(s.phase));
   num(s.phi);
   num(s.p);
   num(s.sigma(0, 0)), num(s.sigma(1, 1)), num(s.sigma(2, 2));
@@ -102,9 +107,54 @@ inline void write_row(std::ostream& os, const sample& s) {
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)
       num(s.f(i, j));
-  os << ',' << s.contacts << ',' << s.touching;
+  count(s.contacts), count(s.touching);
   num(s.z), num(s.z2), num(s.na0), num(s.e_kin), num(s.volume);
-  os << ',' << s.flips << ',' << s.rebuilds << '\n';
+  count(s.flips), count(s.rebuilds);
+  num(s.fabric(0, 0)), num(s.fabric(0, 1)), num(s.fabric(0, 2));
+  num(s.fabric(1, 1)), num(s.fabric(1, 2)), num(s.fabric(2, 2));
+  os += '\n';
+  return os;
+}
+
+/// The sample of a row written by format_row (false for a row that does not parse).
+inline bool parse_row(const std::string& line, sample& s) {
+  std::vector<double> x;
+  const char* c = line.c_str();
+  while (*c != '\0' && *c != '\n') {
+    char* end = nullptr;
+    x.push_back(std::strtod(c, &end));
+    if (end == c)
+      return false;
+    c = end;
+    if (*c == ',')
+      ++c;
+  }
+  if (x.size() != 47)
+    return false;
+  std::size_t k = 0;
+  s.step = std::uint64_t(x[k++]);
+  s.time = x[k++];
+  s.phase = int(x[k++]);
+  s.phi = x[k++];
+  s.p = x[k++];
+  s.sigma(0, 0) = x[k++], s.sigma(1, 1) = x[k++], s.sigma(2, 2) = x[k++];
+  s.sigma(0, 1) = s.sigma(1, 0) = x[k++];
+  s.sigma(0, 2) = s.sigma(2, 0) = x[k++];
+  s.sigma(1, 2) = s.sigma(2, 1) = x[k++];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      s.l(i, j) = x[k++];
+  s.gamma_dot = x[k++], s.inertial = x[k++], s.mu1 = x[k++];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      s.f(i, j) = x[k++];
+  s.contacts = std::size_t(x[k++]), s.touching = std::size_t(x[k++]);
+  s.z = x[k++], s.z2 = x[k++], s.na0 = x[k++], s.e_kin = x[k++], s.volume = x[k++];
+  s.flips = std::size_t(x[k++]), s.rebuilds = std::size_t(x[k++]);
+  s.fabric(0, 0) = x[k++], s.fabric(0, 1) = s.fabric(1, 0) = x[k++];
+  s.fabric(0, 2) = s.fabric(2, 0) = x[k++], s.fabric(1, 1) = x[k++];
+  s.fabric(1, 2) = s.fabric(2, 1) = x[k++], s.fabric(2, 2) = x[k++];
+  return true;
 }
 
 } // namespace gdem_run

@@ -9,7 +9,7 @@ trap 'rm -rf "$tmp"' EXIT
 pass=0 fail=0
 check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
 "$run" --system.particles=120 --run.steps=600 --run.sample_every=50 --run.preparation_max_steps=3000 \
-  --run.checkpoint_every=1000 --run.output="$tmp/a" --run.progress=plain 2>"$tmp/err.txt" >/dev/null
+  --run.checkpoint_every=500 --run.output="$tmp/a" --run.progress=plain 2>"$tmp/err.txt" >/dev/null
 check "exit 0" "[ $? -eq 0 ]"
 for f in thermo.csv run.json summary.json state_final.txt state_checkpoint.txt; do check "$f written" "[ -s $tmp/a/$f ]"; done
 hdr=$(head -1 "$tmp/a/thermo.csv")
@@ -20,20 +20,41 @@ check "progress on stderr" "grep -q 'steps/s' $tmp/err.txt"
 check "json parses" "python3 -c 'import json,sys; r=json.load(open(\"$tmp/a/run.json\")); s=json.load(open(\"$tmp/a/summary.json\")); assert r[\"status\"]==\"completed\"; assert \"tc\" in r[\"derived\"] and \"cell_mass_W_g\" in r[\"derived\"]; assert \"mean\" in s[\"steady\"][\"phi\"]'"
 "$run" --system.particles=120 --run.steps=10 --run.output="$tmp/a" --run.progress=none >/dev/null 2>&1
 check "re-run refused" "[ $? -eq 1 ]"
-check "checkpoints keep springs and P_g" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 2' && grep -q '^cell_momentum ' $tmp/a/state_final.txt && grep -q '^contacts [1-9]' $tmp/a/state_final.txt"
+check "checkpoints keep springs and P_g" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 3' && grep -q '^cell_momentum ' $tmp/a/state_final.txt && grep -q '^contacts [1-9]' $tmp/a/state_final.txt"
 last=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_final.txt")
-"$run" --run.restart="$tmp/a/state_final.txt" --run.steps=200 --run.sample_every=50 \
+"$run" --run.restart="$tmp/a/state_final.txt" --run.steps=800 --run.sample_every=50 \
   --run.output="$tmp/b" --run.progress=none >/dev/null 2>"$tmp/err_b.txt"
 check "restart exit 0" "[ $? -eq 0 ]"
 check "restart continues the step count" "[ \"\$(sed -n 2p $tmp/b/thermo.csv | cut -d, -f1)\" = '$last' ] && [ \"\$(tail -1 $tmp/b/thermo.csv | cut -d, -f1)\" = \"\$(($last + 200))\" ]"
 check "restart restores springs and cell momentum" "python3 -c 'import json; r=json.load(open(\"$tmp/b/run.json\"))[\"restart_result\"]; assert r[\"step\"]==$last and r[\"springs_restored\"]==r[\"contacts_in_file\"]>0 and r[\"cell_momentum_restored\"], r'"
 # From the periodic checkpoint, another ensemble and law: constant_volume, frictionless.
 ck=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_checkpoint.txt")
+kp=$(sed -n 's/^phase production \([0-9]*\) .*/\1/p' "$tmp/a/state_checkpoint.txt")
 "$run" --run.restart="$tmp/a/state_checkpoint.txt" --ensemble.type=constant_volume \
-  --contact.law=frictionless --run.steps=100 --run.sample_every=50 --run.output="$tmp/c" \
+  --contact.law=frictionless --run.steps=$((kp + 100)) --run.sample_every=50 --run.output="$tmp/c" \
   --run.progress=none >/dev/null 2>"$tmp/err_c.txt"
 check "restart from state_checkpoint.txt exit 0" "[ $? -eq 0 ]"
-check "periodic checkpoint from production" "[ $ck -ge 3000 ] && [ \"\$(sed -n 2p $tmp/c/thermo.csv | cut -d, -f1)\" = '$ck' ]"
+check "periodic checkpoint from production" "grep -q '^phase production ' $tmp/a/state_checkpoint.txt && [ \"\$(sed -n 2p $tmp/c/thermo.csv | cut -d, -f1)\" = '$ck' ]"
 check "frictionless restart has no springs" "python3 -c 'import json; r=json.load(open(\"$tmp/c/run.json\"))[\"restart_result\"]; assert r[\"springs_restored\"]==0 and not r[\"cell_momentum_restored\"] and r[\"cell_momentum_in_file\"], r'"
+# The seed is recorded with all its digits; fixed_cell runs from a fresh start.
+"$run" --system.particles=120 --system.seed=9223372036854775808 --ensemble.type=fixed_cell \
+  --run.steps=100 --run.sample_every=50 --run.output="$tmp/d" --run.progress=none >/dev/null 2>"$tmp/err_d.txt"
+check "fixed_cell from a fresh start exit 0 ($(tail -1 $tmp/err_d.txt))" "[ $? -eq 0 ]"
+check "seed 2^63 recorded exactly" "grep -q '\"system.seed\": 9223372036854775808,' $tmp/d/run.json"
+check "fixed_cell completed" "grep -q '\"status\": \"completed\"' $tmp/d/run.json"
+# run.overwrite removes every file the earlier run wrote (state_checkpoint.txt of run a).
+"$run" --system.particles=120 --ensemble.type=fixed_cell --run.steps=50 --run.sample_every=50 \
+  --run.output="$tmp/a" --run.overwrite=true --run.progress=none >/dev/null 2>&1
+check "overwrite exit 0" "[ $? -eq 0 ]"
+check "overwrite removed the earlier checkpoint" "[ ! -e $tmp/a/state_checkpoint.txt ] && [ \"\$(wc -l < $tmp/a/thermo.csv)\" -eq 3 ]"
+# constant_volume at phi = 0.69: the overlap bound refuses the production (exit 3), or warns.
+"$run" --system.particles=120 --ensemble.type=constant_volume --ensemble.volume_fraction=0.69 \
+  --run.compression_rate=0.01 --run.steps=50 --run.sample_every=50 --run.output="$tmp/e" \
+  --run.progress=none >/dev/null 2>"$tmp/err_e.txt"
+check "dense constant_volume refused (exit 3)" "[ $? -eq 3 ] && grep -q 'run.allow_overlap' $tmp/err_e.txt && grep -q '\"status\": \"failed\"' $tmp/e/run.json"
+"$run" --system.particles=120 --ensemble.type=constant_volume --ensemble.volume_fraction=0.69 \
+  --run.compression_rate=0.01 --run.steps=50 --run.sample_every=50 --run.output="$tmp/f" \
+  --run.allow_overlap=true --run.progress=none >/dev/null 2>"$tmp/err_f.txt"
+check "allow_overlap runs with a warning" "[ $? -eq 0 ] && python3 -c 'import json; r=json.load(open(\"$tmp/f/run.json\")); assert r[\"warnings\"] and r[\"production_start\"][\"max_overlap_over_diameter\"] > 0.05, r'"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

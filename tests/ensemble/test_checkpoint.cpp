@@ -130,7 +130,7 @@ void bitwise_restart(unsigned threads, std::size_t sort_every) {
 
   temp_file f("restart.txt");
   gdem::io::write_checkpoint(f.path, ck);
-  CHECK(slurp(f.path).rfind("gdem_checkpoint 2\n", 0) == 0);
+  CHECK(slurp(f.path).rfind("gdem_checkpoint 3\n", 0) == 0);
   const auto back = gdem::io::read_checkpoint<T>(f.path);
   // The round trip through 17 significant digits is exact.
   CHECK(back.time == ck.time);
@@ -203,7 +203,7 @@ TEST_CASE("a restart with the springs and the cell momentum follows the uninterr
   temp_file full("full.txt"), bare("bare.txt");
   gdem::io::write_checkpoint(full.path, gdem::io::make_checkpoint(a, a.time(), a.step_count()));
   gdem::io::write_checkpoint(bare.path, a.state(), a.cell(), a.time(), a.step_count());
-  CHECK(slurp(bare.path).find("contacts") == std::string::npos);
+  CHECK(slurp(bare.path).find("contacts 0\n") != std::string::npos); // version 3: always a section
   const auto ck_full = gdem::io::read_checkpoint<T>(full.path);
   const auto ck_bare = gdem::io::read_checkpoint<T>(bare.path);
   CHECK(!ck_bare.cell_momentum);
@@ -300,9 +300,14 @@ TEST_CASE("a bad checkpoint is refused with its file and line") {
   refused(head + "contacts 2\n3 7 0.1 0 0\n3 7 0.2 0 0\n",
           at_line(contact_line + 2) + "contact 3 7 appears twice");
   refused(head + "junk\n", "expected 'contacts <K>' or the end of the file");
-  std::string v3 = text;
-  v3.replace(0, std::string("gdem_checkpoint 2").size(), "gdem_checkpoint 3");
-  refused(v3, "not a gdem checkpoint of version 1 or 2");
+  std::string v4 = text;
+  v4.replace(0, std::string("gdem_checkpoint 3").size(), "gdem_checkpoint 4");
+  refused(v4, "not a gdem checkpoint of version 1 to 3");
+  refused(head, "unexpected end of file, expected 'contacts <K>'"); // cut before its contacts
+  std::string v2 = head; // version 2: the contacts section is optional
+  v2.replace(0, std::string("gdem_checkpoint 3").size(), "gdem_checkpoint 2");
+  put(bad.path, v2);
+  CHECK(gdem::io::read_checkpoint<T>(bad.path).contacts.empty());
   std::string nan_momentum = text;
   const std::size_t m = nan_momentum.find("cell_momentum ");
   REQUIRE(m != std::string::npos);

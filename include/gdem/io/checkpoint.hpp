@@ -1,21 +1,28 @@
 // gdem/io/checkpoint.hpp — plain-text snapshot of a simulation (write and validated read).
 //
-// Format (version 2), whitespace separated, '#' starts a comment line:
-//   gdem_checkpoint 2
+// Format (version 3), whitespace separated, '#' starts a comment line:
+//   gdem_checkpoint 3
 //   time <t> step <n>
+//   phase <preparation|production> <steps in the phase> <step target>     (optional)
 //   cell <Lx> <xy> <xz> <Ly> <yz> <Lz>
 //   cell_momentum <P00> <P01> <P02> <P11> <P12> <P22>                      (optional)
+//   deformation <F00> <F01> <F02> <F10> ... <F22>        (optional, version 3, row-major)
 //   particles <N>
 //   <id> <diameter> <mass> <sx> <sy> <sz> <vx> <vy> <vz> <wx> <wy> <wz>     (N lines)
-//   contacts <K>                                                             (optional)
+//   contacts <K>                                   (required in version 3, K = 0 when none)
 //   <id_a> <id_b> <ux> <uy> <uz>                                             (K lines)
-// s are reduced coordinates, v peculiar velocities, w angular velocities; the cell momentum is
-// the upper-triangular P_g of the stress-controlled ensembles (THEORY.md section 4); a contact
-// line is the tangential spring u of the pair (id_a < id_b) as id_a sees it (THEORY.md section
-// 2). Numbers are written with 17 significant digits, so a double survives the round trip
-// exactly. Version 1 (no cell momentum, no contacts) is still read; a restart from it starts
+// The phase line is the driver's place in its protocol (gdem-run resumes a preparation or a
+// production from it; the target is the preparation's compression steps, else 0); the
+// deformation line is the continuous deformation gradient the driver reports at that state.
+// s are reduced coordinates in [0, 1), v peculiar velocities, w angular velocities; the cell
+// momentum is the upper-triangular P_g of the stress-controlled ensembles (THEORY.md section 4); a
+// contact line is the tangential spring u of the pair (id_a < id_b) as id_a sees it (THEORY.md
+// section 2). Numbers are written with 17 significant digits, so a double survives the round trip
+// exactly. Versions 1 (no cell momentum, no contacts) and 2 (optional contacts, no phase) are
+// still read; a restart from it starts
 // the springs and the cell momentum from zero. Reading checks every field and throws
-// parameter_error("checkpoint", ...) naming the file and line. Files are written to
+// parameter_error("checkpoint", ...) naming the file and line (a file cut anywhere is refused:
+// version 3 always ends with its contacts section). Files are written to
 // <path>.tmp and renamed, so an interrupted write never replaces a good checkpoint.
 //
 // make_checkpoint(sim, time, step) captures a simulation; resume(sim, ck) gives a simulation
@@ -50,6 +57,13 @@ struct checkpoint {
   // free of missing-initialiser warnings.
   std::optional<mat3<T>> cell_momentum = std::nullopt; ///< P_g (upper triangle), stress ensembles
   std::vector<id_history<vec3<T>>> contacts = {}; ///< tangential springs by particle id (a < b)
+  // Version 3.
+  struct run_phase {
+    std::string name; ///< "preparation" or "production"
+    std::uint64_t steps = 0, target = 0;
+  };
+  std::optional<run_phase> phase = std::nullopt;
+  std::optional<mat3<T>> deformation = std::nullopt;
 };
 
 template <scalar T>
@@ -61,8 +75,10 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
     if (!os)
       throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
     os << std::setprecision(17);
-    os << "gdem_checkpoint 2\n";
+    os << "gdem_checkpoint 3\n";
     os << "time " << ck.time << " step " << ck.step << "\n";
+    if (ck.phase)
+      os << "phase " << ck.phase->name << ' ' << ck.phase->steps << ' ' << ck.phase->target << "\n";
     const mat3<T>& h = ck.cell.h();
     os << "cell " << h(0, 0) << ' ' << h(0, 1) << ' ' << h(0, 2) << ' ' << h(1, 1) << ' ' << h(1, 2)
        << ' ' << h(2, 2) << "\n";
@@ -70,6 +86,13 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
       const mat3<T>& g = *ck.cell_momentum;
       os << "cell_momentum " << g(0, 0) << ' ' << g(0, 1) << ' ' << g(0, 2) << ' ' << g(1, 1) << ' '
          << g(1, 2) << ' ' << g(2, 2) << "\n";
+    }
+    if (ck.deformation) {
+      os << "deformation";
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          os << ' ' << (*ck.deformation)(i, j);
+      os << "\n";
     }
     os << "particles " << p.size() << "\n";
     for (std::size_t i = 0; i < p.size(); ++i) {
@@ -82,11 +105,9 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
         os << ' ' << p.w[i][k];
       os << '\n';
     }
-    if (!ck.contacts.empty()) {
-      os << "contacts " << ck.contacts.size() << "\n";
-      for (const auto& c : ck.contacts)
-        os << c.a << ' ' << c.b << ' ' << c.h[0] << ' ' << c.h[1] << ' ' << c.h[2] << '\n';
-    }
+    os << "contacts " << ck.contacts.size() << "\n";
+    for (const auto& c : ck.contacts)
+      os << c.a << ' ' << c.b << ' ' << c.h[0] << ' ' << c.h[1] << ' ' << c.h[2] << '\n';
     if (!os)
       throw std::runtime_error("error writing checkpoint '" + tmp + "'");
   }
@@ -98,7 +119,8 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
 template <scalar T>
 void write_checkpoint(const std::string& path, const particles<T>& p, const triclinic_cell<T>& c,
                       T time, std::uint64_t step) {
-  write_checkpoint(path, checkpoint<T>{p, c, time, step, std::nullopt, {}});
+  write_checkpoint(path,
+                   checkpoint<T>{p, c, time, step, std::nullopt, {}, std::nullopt, std::nullopt});
 }
 
 template <scalar T>
@@ -142,8 +164,9 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::istringstream ss(line);
     std::string magic;
     int version = 0;
-    if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version < 1 || version > 2)
-      fail("not a gdem checkpoint of version 1 or 2");
+    if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version < 1 || version > 3 ||
+        !complete(ss))
+      fail("not a gdem checkpoint of version 1 to 3");
     ck_version = version;
   }
   next("time line");
@@ -163,6 +186,21 @@ checkpoint<T> read_checkpoint(const std::string& path) {
            a == keyword && complete(ss);
   };
   next("cell line");
+  if (ck_version >= 3 && line.rfind("phase", 0) == 0) {
+    std::istringstream ss(line);
+    std::string a;
+    typename checkpoint<T>::run_phase ph;
+    std::size_t steps = 0, target = 0;
+    const std::uint64_t big = std::numeric_limits<std::uint64_t>::max() / 2;
+    if (!(ss >> a >> ph.name) || a != "phase" ||
+        (ph.name != "preparation" && ph.name != "production") || !count(ss, steps, big) ||
+        !count(ss, target, big) || !complete(ss) || steps > ck.step)
+      fail("expected 'phase <preparation|production> <steps> <target>' with steps <= step");
+    ph.steps = steps;
+    ph.target = target;
+    ck.phase = ph;
+    next("cell line");
+  }
   {
     mat3<T> h;
     if (!upper("cell", h))
@@ -179,6 +217,19 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     if (!g.allFinite())
       fail("non-finite cell momentum");
     ck.cell_momentum = g;
+    next("particles line");
+  }
+  if (ck_version >= 3 && line.rfind("deformation", 0) == 0) {
+    std::istringstream ss(line);
+    std::string a;
+    mat3<T> f;
+    ss >> a;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        ss >> f(i, j);
+    if (!ss || a != "deformation" || !complete(ss) || !f.allFinite())
+      fail("expected 'deformation' and 9 finite numbers");
+    ck.deformation = f;
     next("particles line");
   }
   std::size_t n = 0;
@@ -208,7 +259,9 @@ checkpoint<T> read_checkpoint(const std::string& path) {
       fail("diameter and mass must be finite and > 0");
     if (!s.allFinite() || !v.allFinite() || !w.allFinite())
       fail("non-finite position or velocity");
-    ck.p.add_with_mass(triclinic_cell<T>::wrap(s), d, m, v, w);
+    if ((s.array() < T(0)).any() || (s.array() >= T(1)).any())
+      fail("reduced coordinates must lie in [0, 1)");
+    ck.p.add_with_mass(s, d, m, v, w);
     ck.p.id.back() = static_cast<particle_id>(id);
   }
   if (ck_version < 2)
@@ -258,6 +311,9 @@ checkpoint<T> read_checkpoint(const std::string& path) {
       }
     }
   }
+  if (ck_version >= 3 && !contacts_seen)
+    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
+                                            ": unexpected end of file, expected 'contacts <K>'");
   return ck;
 }
 
@@ -268,7 +324,8 @@ checkpoint<typename Sim::scalar_type>
 make_checkpoint(const Sim& sim, typename Sim::scalar_type time, std::uint64_t step) {
   using T = typename Sim::scalar_type;
   using H = typename Sim::law_type::history_type;
-  checkpoint<T> ck{sim.state(), sim.cell(), time, step, std::nullopt, {}};
+  checkpoint<T> ck{sim.state(),  sim.cell(), time,         step,
+                   std::nullopt, {},         std::nullopt, std::nullopt};
   if constexpr (requires { sim.ensemble().cell_momentum(); })
     ck.cell_momentum = mat3<T>(sim.ensemble().cell_momentum());
   if constexpr (std::same_as<H, vec3<T>>)

@@ -26,12 +26,13 @@ public:
   json(bool b) : v_(b) {}
   json(double d) : v_(d) {}
   json(float d) : v_(static_cast<double>(d)) {}
-  json(int i) : v_(static_cast<double>(i)) {}
-  json(long i) : v_(static_cast<double>(i)) {}
-  json(long long i) : v_(static_cast<double>(i)) {}
-  json(unsigned i) : v_(static_cast<double>(i)) {}
-  json(unsigned long i) : v_(static_cast<double>(i)) {}
-  json(unsigned long long i) : v_(static_cast<double>(i)) {}
+  // Integers are kept exactly (a 64-bit seed is written with all its digits).
+  json(int i) : v_(static_cast<long long>(i)) {}
+  json(long i) : v_(static_cast<long long>(i)) {}
+  json(long long i) : v_(i) {}
+  json(unsigned i) : v_(static_cast<unsigned long long>(i)) {}
+  json(unsigned long i) : v_(static_cast<unsigned long long>(i)) {}
+  json(unsigned long long i) : v_(i) {}
   json(const char* s) : v_(std::string(s)) {}
   json(std::string s) : v_(std::move(s)) {}
   json(object o) : v_(std::make_shared<object>(std::move(o))) {}
@@ -72,6 +73,10 @@ public:
         std::snprintf(buf, sizeof buf, "%.17g", *d);
         os << buf;
       }
+    } else if (const long long* i = std::get_if<long long>(&v_)) {
+      os << *i;
+    } else if (const unsigned long long* u = std::get_if<unsigned long long>(&v_)) {
+      os << *u;
     } else if (const std::string* s = std::get_if<std::string>(&v_)) {
       write_string(os, *s);
     } else if (const auto* o = std::get_if<std::shared_ptr<object>>(&v_)) {
@@ -135,8 +140,8 @@ private:
     os << '"';
   }
 
-  std::variant<std::nullptr_t, bool, double, std::string, std::shared_ptr<object>,
-               std::shared_ptr<array>>
+  std::variant<std::nullptr_t, bool, double, long long, unsigned long long, std::string,
+               std::shared_ptr<object>, std::shared_ptr<array>>
       v_;
 };
 

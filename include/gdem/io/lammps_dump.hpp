@@ -1,0 +1,61 @@
+// gdem/io/lammps_dump.hpp — snapshots in LAMMPS's text dump format (dump custom), which OVITO,
+// ParaView and LAMMPS's read_dump / rerun read.
+//
+// One frame:
+//   ITEM: TIMESTEP / <step>
+//   ITEM: NUMBER OF ATOMS / <N>
+//   ITEM: BOX BOUNDS xy xz yz pp pp pp
+//   xlo_bound xhi_bound xy / ylo_bound yhi_bound xz / zlo_bound zhi_bound yz
+//   ITEM: ATOMS id type radius x y z vx vy vz fx fy fz omegax omegay omegaz
+//   one line per particle (ids from 1, as LAMMPS counts; type 1)
+// The cell H = [a b c] (upper triangular) is LAMMPS's triclinic box with origin 0: lx = H_xx,
+// xy = H_xy, xz = H_xz, ly = H_yy, yz = H_yz, lz = H_zz, and the bounds are the box's
+// bounding box (xlo_bound = min(0, xy, xz, xy + xz), ...), as LAMMPS writes them. Positions
+// are x = H s in [0, H) of the reduced box; velocities are the peculiar ones v' (the affine flow
+// L x removed, docs/theory.md §4); 17 significant digits.
+#pragma once
+
+#include "gdem/core/cell.hpp"
+#include "gdem/core/particles.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+namespace gdem::io {
+
+/// The frame of particles `p` in cell `cell` at `step`, as text (written with one call).
+template <scalar T>
+std::string lammps_dump_frame(const particles<T>& p, const triclinic_cell<T>& cell,
+                              std::uint64_t step) {
+  const mat3<T>& h = cell.h();
+  const double lx = double(h(0, 0)), ly = double(h(1, 1)), lz = double(h(2, 2));
+  const double xy = double(h(0, 1)), xz = double(h(0, 2)), yz = double(h(1, 2));
+  const double xlo = std::min({0.0, xy, xz, xy + xz}), xhi = lx + std::max({0.0, xy, xz, xy + xz});
+  const double ylo = std::min(0.0, yz), yhi = ly + std::max(0.0, yz);
+  std::string out;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n"
+                "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n"
+                "%.17g %.17g %.17g\n"
+                "ITEM: ATOMS id type radius x y z vx vy vz fx fy fz omegax omegay omegaz\n",
+                static_cast<unsigned long long>(step), p.size(), xlo, xhi, xy, ylo, yhi, xz, 0.0,
+                lz, yz);
+  out += buf;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const vec3<T> x = cell.to_real(p.s[i]);
+    std::snprintf(buf, sizeof buf,
+                  "%llu 1 %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
+                  "%.17g\n",
+                  static_cast<unsigned long long>(p.id[i]) + 1, double(p.radius[i]), double(x[0]),
+                  double(x[1]), double(x[2]), double(p.v[i][0]), double(p.v[i][1]),
+                  double(p.v[i][2]), double(p.f[i][0]), double(p.f[i][1]), double(p.f[i][2]),
+                  double(p.w[i][0]), double(p.w[i][1]), double(p.w[i][2]));
+    out += buf;
+  }
+  return out;
+}
+
+} // namespace gdem::io
