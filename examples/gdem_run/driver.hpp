@@ -526,7 +526,8 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
   produce(sim, ctx, true, resumed);
 }
 
-/// constant_volume: compression at an imposed isotropic rate, relaxation, then simple shear.
+/// constant_volume: compression at an imposed isotropic rate, relaxation, then simple shear of
+/// the same particles, cell and tangential springs.
 template <class Law, class Neighbour>
 void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
   const auto& c = ctx.cfg;
@@ -582,6 +583,11 @@ void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
   ctx.time_offset += prep.time();
   gdem::simulation sim(prep.state(), prep.cell(), law, gdem::constant_volume<T>(c.shear_rate), nb,
                        ctx.step_opts());
+  if constexpr (Law::has_history) { // the shear starts with the preparation's springs
+    const auto springs = prep.contact_histories();
+    ctx.meta["preparation_result"]["springs_in_preparation"] = springs.size();
+    ctx.meta["preparation_result"]["springs_kept"] = sim.set_contact_histories(springs);
+  }
   produce(sim, ctx, false);
 }
 

@@ -55,6 +55,6 @@ check "dense constant_volume refused (exit 3)" "[ $? -eq 3 ] && grep -q 'run.all
 "$run" --system.particles=120 --ensemble.type=constant_volume --ensemble.volume_fraction=0.69 \
   --run.compression_rate=0.01 --run.steps=50 --run.sample_every=50 --run.output="$tmp/f" \
   --run.allow_overlap=true --run.progress=none >/dev/null 2>"$tmp/err_f.txt"
-check "allow_overlap runs with a warning" "[ $? -eq 0 ] && python3 -c 'import json; r=json.load(open(\"$tmp/f/run.json\")); assert r[\"warnings\"] and r[\"production_start\"][\"max_overlap_over_diameter\"] > 0.05, r'"
+check "allow_overlap runs with a warning" "[ $? -eq 0 ] && python3 -c 'import json; r=json.load(open(\"$tmp/f/run.json\")); assert r[\"warnings\"] and r[\"preparation_result\"][\"springs_kept\"] > 0 and r[\"production_start\"][\"max_overlap_over_diameter\"] > 0.05, r'"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
