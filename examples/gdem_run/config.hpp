@@ -3,7 +3,7 @@
 // Every key has a unit, a default and an allowed range; unknown keys, out-of-range values,
 // negative or non-integer counts and keys the chosen policies ignore are rejected with the key's
 // name (gdem::parameter_error). Times are in the internal unit sqrt(m/kn)
-// (THEORY.md section 1), rates in its inverse, stresses in kn/a, lengths in the mean diameter a.
+// (docs/theory.md §1), rates in its inverse, stresses in kn/a, lengths in the mean diameter a.
 #pragma once
 
 #include <gdem/core/types.hpp>

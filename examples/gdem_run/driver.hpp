@@ -1,6 +1,6 @@
 // gdem-run: the run loop shared by every (contact law, ensemble, neighbour strategy) instantiation.
 //
-// Phases (THEORY.md section 4, "Preparation"):
+// Phases (docs/theory.md §4, "Preparation"):
 //   stress ensembles  run.preparation = compress_then_shear: isotropic compression at p_ext with
 //                     tau = 0 (and no imposed shear rate) until jammed, then the shear switched on;
 //                     dilute: tau (or the shear rate) on from the dilute start (the paper).

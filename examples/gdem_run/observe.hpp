@@ -1,4 +1,4 @@
-// gdem-run: one sample of the run's observables (THEORY.md section 5) and its thermo.csv row.
+// gdem-run: one sample of the run's observables (docs/theory.md §5) and its thermo.csv row.
 #pragma once
 
 #include <gdem/core/linalg.hpp>
@@ -29,7 +29,7 @@ struct sample {
   double z = 0, e_kin = 0;
   std::size_t flips = 0, rebuilds = 0;
   double volume = 0;
-  // Microstructure (production samples only; THEORY.md section 5).
+  // Microstructure (production samples only; docs/theory.md §5).
   double z2 = 0, na0 = 0;
   std::size_t rattlers = 0;
   gdem::mat3<double> fabric = gdem::mat3<double>::Zero();

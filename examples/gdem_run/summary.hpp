@@ -1,4 +1,4 @@
-// gdem-run: summary.json — the steady state of a run (THEORY.md sections 5 and 6).
+// gdem-run: summary.json — the steady state of a run (docs/theory.md §§5 and 6).
 //
 // Steady window: gdem::steady_state_start on phi and on the slope of F_xy (drift between the
 // halves of the tail within two standard errors, with a blocking plateau); if no start passes,
@@ -6,7 +6,7 @@
 // Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
 // (gdem::block_average; plateau_found says whether every such series reached a plateau).
 // Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -
-// t_start) (THEORY.md section 5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of averages; their
+// t_start) (docs/theory.md §5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of averages; their
 // standard errors come from the spread of the same quantities over 16 contiguous sub-blocks.
 // flowing: the window's engineering strain |Delta F_xy| exceeds 0.1 and I > 1e-5; otherwise the
 // rate-based ratios are null and the stress-based ones are reported.

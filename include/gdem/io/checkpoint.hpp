@@ -15,9 +15,9 @@
 // production from it; the target is the preparation's compression steps, else 0); the
 // deformation line is the continuous deformation gradient the driver reports at that state.
 // s are reduced coordinates in [0, 1), v peculiar velocities, w angular velocities; the cell
-// momentum is the upper-triangular P_g of the stress-controlled ensembles (THEORY.md section 4); a
-// contact line is the tangential spring u of the pair (id_a < id_b) as id_a sees it (THEORY.md
-// section 2). Numbers are written with 17 significant digits, so a double survives the round trip
+// momentum is the upper-triangular P_g of the stress-controlled ensembles (docs/theory.md §4); a
+// contact line is the tangential spring u of the pair (id_a < id_b) as id_a sees it (docs/theory.md
+// §2). Numbers are written with 17 significant digits, so a double survives the round trip
 // exactly. Versions 1 (no cell momentum, no contacts) and 2 (optional contacts, no phase) are
 // still read; a restart from it starts
 // the springs and the cell momentum from zero. Reading checks every field and throws
