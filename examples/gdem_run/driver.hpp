@@ -109,10 +109,8 @@ inline setup make_setup(const config& c) {
     s.particles = std::move(p);
     s.cell = std::move(cell);
   }
-  const T wg = c.cell_frequency * std::sqrt(c.kn / s.mean_mass);
-  s.cell_mass = c.cell_mass > 0
-                    ? c.cell_mass
-                    : T(s.particles.size()) * c.kn * s.mean_diameter * s.mean_diameter / (wg * wg);
+  s.cell_mass =
+      c.cell_mass > 0 ? c.cell_mass : gdem::default_cell_mass(s.particles, T(c.cell_frequency));
   return s;
 }
 
