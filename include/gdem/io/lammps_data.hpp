@@ -32,6 +32,7 @@
 #include <iomanip>
 #include <istream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -196,14 +197,12 @@ lammps_data<T> read_lammps_data(std::istream& in, const std::string& name) {
     T mass = 0; ///< > 0 when the gdem comment applies
     bool atom = false, vel = false;
   };
-  std::vector<row> rows;
+  std::map<std::uint64_t, row> rows; // by id, filled as lines come (the header's N is untrusted)
   auto slot = [&](std::istringstream& ss, bool row::*flag) -> row& {
     std::uint64_t id = 0;
     if (!count(ss, id, n))
       fail("expected an atom id in 1.." + std::to_string(n));
-    if (rows.empty())
-      rows.resize(static_cast<std::size_t>(n)); // after the first valid line, not from the header
-    row& r = rows[static_cast<std::size_t>(id - 1)];
+    row& r = rows[id];
     if (r.*flag)
       fail("atom id " + std::to_string(id) + " given twice in this section");
     r.*flag = true;
@@ -280,7 +279,8 @@ lammps_data<T> read_lammps_data(std::istream& in, const std::string& name) {
   if (!seen_atoms)
     fail("no Atoms section");
   lammps_data<T> out{particles<T>{}, cell, seen_vel};
-  for (const row& r : rows) {
+  for (const auto& kv : rows) {
+    const row& r = kv.second;
     const T m = r.mass > 0 ? r.mass : r.density * std::numbers::pi_v<T> * r.d * r.d * r.d / T(6);
     if (!(m > 0) || !std::isfinite(m))
       fail("an atom's mass (density * pi d^3 / 6) is not a finite positive number");
