@@ -66,9 +66,11 @@ struct config {
   std::string progress = "auto";
   bool overwrite = false;
   std::string restart;                ///< checkpoint to continue from ("" = a new run)
+  std::string initial_state;          ///< LAMMPS data or gdem state file a new run starts from
   std::uint64_t checkpoint_every = 0; ///< steps between state_checkpoint.txt writes (0 = never)
   bool allow_overlap = false;         ///< run on when the largest overlap exceeds the bound
   std::uint64_t dump_every = 0;       ///< steps between dump.lammpstrj frames (0 = none)
+  bool dump_contacts = false;         ///< a contacts.<step>.lammpstrj file per dump frame
   std::string config_file;
   std::vector<std::string> given; ///< keys set explicitly (INI file or command line)
   [[nodiscard]] bool was_given(const std::string& key) const {
@@ -240,12 +242,20 @@ inline po::options_description describe(config& c, const catalogue& cat) {
      "particles and cell from the file, so system.particles, system.seed and "
      "system.initial_volume_fraction are unused (the other system.* keys set the units and must "
      "describe the file's particles). A file in run.output resumes that run in place")
+    ("run.initial_state", po::value(&c.initial_state)->default_value(c.initial_state),
+     "start a new run from this file's particles, cell and velocities instead of a random "
+     "dilute packing: a LAMMPS data file (atom_style sphere) or a gdem state file "
+     "(state_*.txt; its springs, cell momentum and phase are not used), told apart by content; "
+     "system.particles, system.seed and system.initial_volume_fraction are then not read")
     ("run.checkpoint_every", po::value<std::string>()->default_value(std::to_string(c.checkpoint_every)),
      "write state_checkpoint.txt (the state at the first sample at or after each multiple of "
      "this many steps, in preparation and production) [-], 0 = never")
     ("run.dump_every", po::value<std::string>()->default_value(std::to_string(c.dump_every)),
      "append a frame to dump.lammpstrj (LAMMPS text dump: box, id type radius x y z vx vy vz "
      "fx fy fz omegax omegay omegaz) every this many steps [-], 0 = never")
+    ("run.dump_contacts", po::value(&c.dump_contacts)->default_value(c.dump_contacts),
+     "with each dump frame, write contacts.<step>.lammpstrj (LAMMPS dump local: id1 id2, branch "
+     "vector, normal and tangential contact force); needs run.dump_every > 0")
     ("run.allow_overlap", po::value(&c.allow_overlap)->default_value(c.allow_overlap),
      "run on (with a warning in run.json) when the largest overlap at the start of production "
      "exceeds 5% of the mean diameter, instead of refusing");
@@ -343,7 +353,18 @@ inline void validate(const config& c, const catalogue& cat) {
   check_kind("contact.law", c.law, cat.laws);
   check_kind("ensemble.type", c.type, cat.ensembles);
   check_kind("neighbour.strategy", c.strategy, cat.strategies);
-  if (c.type == "constant_volume" && c.restart.empty() &&
+  if (c.dump_contacts && c.dump_every == 0)
+    throw gdem::parameter_error("run.dump_contacts", "needs run.dump_every > 0");
+  if (!c.initial_state.empty()) {
+    if (!c.restart.empty())
+      throw gdem::parameter_error("run.initial_state",
+                                  "is not read with run.restart (a restart continues its file)");
+    for (const char* key : {"system.particles", "system.seed", "system.initial_volume_fraction"})
+      if (c.was_given(key))
+        throw gdem::parameter_error(
+            key, "is not read with run.initial_state (the file gives the particles); remove it");
+  }
+  if (c.type == "constant_volume" && c.restart.empty() && c.initial_state.empty() &&
       c.volume_fraction <= c.initial_volume_fraction)
     throw gdem::parameter_error("ensemble.volume_fraction",
                                 "must exceed system.initial_volume_fraction (compression target)");

@@ -21,6 +21,7 @@
 #include <gdem/io/checkpoint.hpp>
 #include <gdem/io/files.hpp>
 #include <gdem/io/json.hpp>
+#include <gdem/io/lammps_data.hpp>
 #include <gdem/io/lammps_dump.hpp>
 
 #include <csignal>
@@ -28,6 +29,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -57,14 +59,15 @@ struct setup {
 
 /// The system.* keys that set the units (mean diameter and mass, hence dt, gamma and W_g) must
 /// describe the restart file's particles: the earlier run's config is the one to pass.
-inline void check_restart_particles(const config& c, const gdem::particles<T>& p) {
+inline void check_restart_particles(const config& c, const gdem::particles<T>& p,
+                                    const char* source = "run.restart") {
   const T tol = 1e-9;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const T d = 2 * p.radius[i];
     auto off = [&](const char* key, const std::string& what) {
       std::ostringstream os;
       os.precision(17);
-      os << "particle " << p.id[i] << " of run.restart " << what
+      os << "particle " << p.id[i] << " of " << source << " " << what
          << "; pass the system.* keys of the run that wrote the file (they set the units, dt "
             "and the cell mass)";
       throw gdem::parameter_error(key, os.str());
@@ -99,6 +102,30 @@ inline setup make_setup(const config& c) {
       throw gdem::parameter_error("run.steps", "the checkpoint has " + std::to_string(ph->steps) +
                                                    " production steps already; run.steps counts "
                                                    "them (pass a larger total)");
+  } else if (!c.initial_state.empty()) {
+    try {
+      std::ifstream in(c.initial_state);
+      std::string first;
+      while (std::getline(in, first) && (first.empty() || first[0] == '#'))
+        ;
+      if (first.rfind("gdem_checkpoint", 0) == 0) {
+        auto ck = gdem::io::read_checkpoint<T>(c.initial_state);
+        s.particles = std::move(ck.p);
+        s.cell = ck.cell;
+      } else {
+        auto d = gdem::io::read_lammps_data<T>(c.initial_state);
+        s.particles = std::move(d.p);
+        s.cell = d.cell;
+      }
+    } catch (const gdem::parameter_error& e) {
+      throw gdem::parameter_error("run.initial_state", e.what());
+    }
+    check_restart_particles(c, s.particles, "run.initial_state");
+    const T phi = s.particles.total_solid_volume() / s.cell.volume();
+    if (c.type == "constant_volume" && c.volume_fraction < phi)
+      throw gdem::parameter_error("ensemble.volume_fraction",
+                                  "is below the phi " + std::to_string(phi) +
+                                      " of run.initial_state (the preparation compresses)");
   } else {
     auto [p, cell] = gdem::random_packing<T>({.particles = c.particles,
                                               .volume_fraction = c.initial_volume_fraction,
@@ -219,6 +246,8 @@ struct run_context {
         fs::remove(fs::path(cfg.output) / f);
         fs::remove(fs::path(cfg.output) / (f + ".tmp"));
       }
+    if (cfg.overwrite || resumes_in_place(cfg)) // contact files past a resumed state are stale
+      remove_contact_files(cfg.overwrite ? 0 : su.restart->step);
     const std::string th = out("thermo.csv").string();
     in_place = resumes_in_place(cfg) && fs::exists(th);
     if (in_place) {
@@ -251,6 +280,24 @@ struct run_context {
     return ck;
   }
 
+  /// Remove contacts.<step>.lammpstrj for steps above `after` (every one when 0).
+  void remove_contact_files(std::uint64_t after) const {
+    std::error_code ec;
+    std::vector<fs::path> stale;
+    for (const auto& e : fs::directory_iterator(cfg.output, ec)) {
+      const std::string name = e.path().filename().string();
+      if (name.rfind("contacts.", 0) != 0 || name.size() < 20 ||
+          name.compare(name.size() - 10, 10, ".lammpstrj") != 0)
+        continue;
+      const std::string digits = name.substr(9, name.size() - 19);
+      if (digits.find_first_not_of("0123456789") == std::string::npos &&
+          (after == 0 || std::strtoull(digits.c_str(), nullptr, 10) > after))
+        stale.push_back(e.path());
+    }
+    for (const auto& f : stale)
+      fs::remove(f, ec);
+  }
+
   /// Drop the frames of dump.lammpstrj after `upto` (and a cut last frame).
   static void keep_frames(const std::string& path, std::uint64_t upto) {
     std::ifstream in(path);
@@ -279,7 +326,47 @@ struct run_context {
   template <class Sim>
   void snapshot(const Sim& sim) {
     if (cfg.dump_every > 0 && global_step % cfg.dump_every == 0)
-      dump.write(gdem::io::lammps_dump_frame(sim.state(), sim.cell(), global_step));
+      write_frame(sim);
+  }
+
+  /// The dump frame now, and with run.dump_contacts the contact-network file of the same step.
+  template <class Sim>
+  void write_frame(const Sim& sim) {
+    dump.write(gdem::io::lammps_dump_frame(sim.state(), sim.cell(), global_step));
+    if (cfg.dump_contacts)
+      gdem::io::write_atomically(
+          out(("contacts." + std::to_string(global_step) + ".lammpstrj").c_str()).string(),
+          gdem::io::lammps_contact_frame(contact_network(sim), sim.cell(), global_step));
+  }
+
+  /// Every touching pair with its force on the first particle split into normal and tangential
+  /// parts: the law evaluated on the pair as the sampling pass sees it, with the pair's spring.
+  template <class Sim>
+  static std::vector<gdem::io::contact_force<T>> contact_network(const Sim& sim) {
+    using Law = typename Sim::law_type;
+    std::vector<typename Sim::contact_sample> raw;
+    sim.sample_contacts(raw);
+    const auto& p = sim.state();
+    std::map<std::pair<gdem::particle_id, gdem::particle_id>, typename Law::history_type> springs;
+    if constexpr (Law::has_history)
+      for (const auto& h : sim.contact_histories())
+        springs.emplace(std::pair{h.a, h.b}, h.h);
+    const gdem::mat3<T> l = sim.ensemble().velocity_gradient();
+    std::vector<gdem::io::contact_force<T>> out;
+    out.reserve(raw.size());
+    for (const auto& c : raw) {
+      const gdem::particle_id a = p.id[c.i], b = p.id[c.j];
+      auto h = gdem::contact_history<Law>::zero();
+      if (const auto it = springs.find(a < b ? std::pair{a, b} : std::pair{b, a});
+          it != springs.end())
+        h = a < b ? it->second : Law::reversed(it->second);
+      const auto g = gdem::detail::pair_geometry<Law::needs_spin, T>(p, c.i, c.j, c.branch,
+                                                                     c.branch.norm(), l, true);
+      const gdem::contact_result<T> r = sim.law().evaluate(g, h, T(0));
+      const gdem::vec3<T> fn = r.force_i.dot(c.normal) * c.normal;
+      out.push_back({a, b, c.branch, fn, gdem::vec3<T>(r.force_i - fn)});
+    }
+    return out;
   }
 
   /// Keep the state as the last good one, and write state_checkpoint.txt at the first sample at
@@ -444,7 +531,7 @@ void produce(Sim& sim, run_context& ctx, bool stress_controlled, bool resumed = 
     ctx.poll(sim);
   }
   if (c.dump_every > 0 && ctx.global_step % c.dump_every != 0) // the final state, off the grid
-    ctx.dump.write(gdem::io::lammps_dump_frame(sim.state(), sim.cell(), ctx.global_step));
+    ctx.write_frame(sim);
   ctx.prog.end();
 }
 

@@ -54,9 +54,11 @@ gdem::io::json parameters_json(const config& c) {
   j["run.max_inertial_number"] = c.max_inertial_number;
   j["run.min_volume_fraction"] = c.min_volume_fraction;
   j["run.restart"] = c.restart;
+  j["run.initial_state"] = c.initial_state;
   j["run.checkpoint_every"] = c.checkpoint_every;
   j["run.allow_overlap"] = c.allow_overlap;
   j["run.dump_every"] = c.dump_every;
+  j["run.dump_contacts"] = c.dump_contacts;
   return j;
 }
 
@@ -87,7 +89,7 @@ double available_memory() {
 
 /// Refuse, before allocating, a run that does not fit into the machine's available memory.
 void check_memory(const config& c) {
-  if (!c.restart.empty())
+  if (!c.restart.empty() || !c.initial_state.empty())
     return; // the file's particles are read (and counted) first
   const double need = bytes_per_particle * double(c.particles);
   const double have = available_memory();

@@ -64,6 +64,51 @@ for u, v in zip((a['vx'], a['vy'], a['vz'], a['omegax'], a['omegay'], a['omegaz'
     assert u == v, (u, v)
 assert any(abs(x['fx']) > 0 for x in atoms), 'forces written'
 PY"
+# run.dump_contacts: a contacts.<step>.lammpstrj (LAMMPS dump local) beside every dump frame; in
+# the last one the normal part lies along the branch, the tangential part across it within the
+# Coulomb bound, and the contact forces summed per particle give the dump's fx fy fz.
+"$run" --system.particles=150 --ensemble.type=constant_volume --ensemble.volume_fraction=0.6 \
+  --ensemble.shear_rate=0.05 --run.compression_rate=0.01 --run.steps=1000 --run.sample_every=100 \
+  --run.dump_every=500 --run.dump_contacts=true --run.output="$tmp/c" --run.progress=none \
+  >/dev/null 2>"$tmp/err"
+check "dump_contacts: exit 0 ($(tail -1 $tmp/err))" "[ $? -eq 0 ]"
+check "dump_contacts: one file per frame, parsed back" "python3 - '$tmp/c' <<'PY'
+import sys, glob, json, re, math
+d = sys.argv[1]
+mu = json.load(open(d + '/run.json'))['parameters']['contact.friction']
+dump = open(d + '/dump.lammpstrj').read().split('\n')
+steps = [int(dump[k + 1]) for k in range(len(dump)) if dump[k] == 'ITEM: TIMESTEP']
+files = sorted(glob.glob(d + '/contacts.*.lammpstrj'), key=lambda f: int(re.findall(r'\.(\d+)\.', f)[-1]))
+assert [int(re.findall(r'\.(\d+)\.', f)[-1]) for f in files] == steps, (files, steps)
+L = open(files[-1]).read().split('\n')
+assert L[0] == 'ITEM: TIMESTEP' and int(L[1]) == steps[-1]
+assert L[2] == 'ITEM: NUMBER OF ENTRIES'
+k = int(L[3])
+assert L[4] == 'ITEM: BOX BOUNDS xy xz yz pp pp pp'
+cols = 'id1 id2 bx by bz fnx fny fnz ftx fty ftz'.split()
+assert L[8].split() == ['ITEM:', 'ENTRIES'] + cols, L[8]
+rows = [dict(zip(cols, map(float, l.split()))) for l in L[9:9 + k]]
+assert len(rows) == k > 100 and L[9 + k:] == [''], (k, L[9 + k:])
+n = int(dump[-len(dump) + [i for i in range(len(dump)) if dump[i] == 'ITEM: NUMBER OF ATOMS'][-1] + 1])
+atoms = [list(map(float, l.split())) for l in dump[-(n + 1):-1]]
+f = {int(a[0]): [0.0, 0.0, 0.0] for a in atoms}
+worst = 0.0
+for r in rows:
+    b = [r['bx'], r['by'], r['bz']]; fn = [r['fnx'], r['fny'], r['fnz']]; ft = [r['ftx'], r['fty'], r['ftz']]
+    nb = math.sqrt(sum(x * x for x in b)); nfn = math.sqrt(sum(x * x for x in fn))
+    cross = [b[1] * fn[2] - b[2] * fn[1], b[2] * fn[0] - b[0] * fn[2], b[0] * fn[1] - b[1] * fn[0]]
+    assert math.sqrt(sum(x * x for x in cross)) <= 1e-9 * nb * nfn + 1e-300
+    assert abs(sum(x * y for x, y in zip(b, ft))) <= 1e-9 * nb * (nfn + 1)
+    assert math.sqrt(sum(x * x for x in ft)) <= mu * nfn * (1 + 1e-9) + 1e-12
+    for c in range(3):
+        f[int(r['id1'])][c] += fn[c] + ft[c]
+        f[int(r['id2'])][c] -= fn[c] + ft[c]
+scale = sum(math.sqrt(sum(x * x for x in a[9:12])) for a in atoms) / n
+for a in atoms:
+    worst = max(worst, max(abs(f[int(a[0])][c] - a[9 + c]) for c in range(3)))
+assert worst <= 0.05 * scale, (worst, scale)
+print('contacts', k, 'largest per-particle difference', worst, 'mean |f|', scale, file=sys.stderr)
+PY"
 if command -v lmp >/dev/null; then
   step=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_final.txt")
   printf '%s\n' "units lj" "atom_style sphere" "atom_modify map array" "boundary p p p" \

@@ -13,6 +13,14 @@
 // bounding box (xlo_bound = min(0, xy, xz, xy + xz), ...), as LAMMPS writes them. Positions
 // are x = H s in [0, H) of the reduced box; velocities are the peculiar ones v' (the affine flow
 // L x removed, docs/theory.md §4); 17 significant digits.
+//
+// A contact-network frame (lammps_contact_frame) is a LAMMPS `dump local` frame in the same box:
+//   ITEM: TIMESTEP / <step>
+//   ITEM: NUMBER OF ENTRIES / <K>
+//   ITEM: BOX BOUNDS xy xz yz pp pp pp / three bound lines as above
+//   ITEM: ENTRIES id1 id2 bx by bz fnx fny fnz ftx fty ftz
+//   one line per touching pair: LAMMPS ids (gdem id + 1), the branch vector r_1 - r_2 (minimum
+//   image), the normal and tangential parts of the contact force on particle 1 (damping included).
 #pragma once
 
 #include "gdem/core/cell.hpp"
@@ -22,6 +30,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace gdem::io {
 
@@ -53,6 +62,46 @@ std::string lammps_dump_frame(const particles<T>& p, const triclinic_cell<T>& ce
                   double(x[1]), double(x[2]), double(p.v[i][0]), double(p.v[i][1]),
                   double(p.v[i][2]), double(p.f[i][0]), double(p.f[i][1]), double(p.f[i][2]),
                   double(p.w[i][0]), double(p.w[i][1]), double(p.w[i][2]));
+    out += buf;
+  }
+  return out;
+}
+
+/// One touching pair of a contact-network frame.
+template <scalar T>
+struct contact_force {
+  particle_id a = 0, b = 0;                   ///< particle ids
+  vec3<T> branch = vec3<T>::Zero();           ///< r_a - r_b, minimum image
+  vec3<T> normal_force = vec3<T>::Zero();     ///< normal part of the force on a
+  vec3<T> tangential_force = vec3<T>::Zero(); ///< tangential part of the force on a
+};
+
+/// The contact-network frame of `contacts` in `cell` at `step`, as text (LAMMPS dump local).
+template <scalar T>
+std::string lammps_contact_frame(const std::vector<contact_force<T>>& contacts,
+                                 const triclinic_cell<T>& cell, std::uint64_t step) {
+  const mat3<T>& h = cell.h();
+  const double lx = double(h(0, 0)), ly = double(h(1, 1)), lz = double(h(2, 2));
+  const double xy = double(h(0, 1)), xz = double(h(0, 2)), yz = double(h(1, 2));
+  const double xlo = std::min({0.0, xy, xz, xy + xz}), xhi = lx + std::max({0.0, xy, xz, xy + xz});
+  const double ylo = std::min(0.0, yz), yhi = ly + std::max(0.0, yz);
+  std::string out;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ENTRIES\n%zu\n"
+                "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n"
+                "%.17g %.17g %.17g\n"
+                "ITEM: ENTRIES id1 id2 bx by bz fnx fny fnz ftx fty ftz\n",
+                static_cast<unsigned long long>(step), contacts.size(), xlo, xhi, xy, ylo, yhi, xz,
+                0.0, lz, yz);
+  out += buf;
+  for (const auto& c : contacts) {
+    std::snprintf(
+        buf, sizeof buf, "%llu %llu %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+        static_cast<unsigned long long>(c.a) + 1, static_cast<unsigned long long>(c.b) + 1,
+        double(c.branch[0]), double(c.branch[1]), double(c.branch[2]), double(c.normal_force[0]),
+        double(c.normal_force[1]), double(c.normal_force[2]), double(c.tangential_force[0]),
+        double(c.tangential_force[1]), double(c.tangential_force[2]));
     out += buf;
   }
   return out;
