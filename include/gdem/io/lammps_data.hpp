@@ -69,7 +69,7 @@ void write_lammps_data(std::ostream& os, const particles<T>& p, const triclinic_
        << ' ' << p.w[i][0] << ' ' << p.w[i][1] << ' ' << p.w[i][2] << '\n';
 }
 
-/// Written to <path>.tmp and renamed into place.
+/// Written to `path` + ".tmp" and renamed into place.
 template <scalar T>
 void write_lammps_data(const std::string& path, const particles<T>& p, const triclinic_cell<T>& c) {
   const std::string tmp = path + ".tmp";
