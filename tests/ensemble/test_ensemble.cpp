@@ -259,7 +259,9 @@ TEST_CASE_TEMPLATE_DEFINE("every ensemble: the run does not depend on the thread
   // A sheared or compressed dense frictional packing with spatial sorting: one and two threads
   // give the same state bit for bit, and the total peculiar momentum, zero at the start, stays
   // zero to round-off under the ensemble's -L p and cell-momentum terms.
-  auto [p, c] = gdem_test::dense_packing({.n = 1300, .phi = 0.6, .seed = 9, .v = 0.02});
+  auto packing = gdem_test::dense_packing({.n = 1300, .phi = 0.6, .seed = 9, .v = 0.02});
+  auto& p = packing.first;
+  const auto& c = packing.second;
   vec3 momentum = vec3::Zero();
   double mass = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
