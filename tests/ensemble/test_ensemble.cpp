@@ -227,6 +227,23 @@ TEST_CASE("stress-controlled ensembles reject bad parameters by name") {
   CHECK(gdem::default_cell_mass<T>(1000) == doctest::Approx(1000 / 4.84));
 }
 
+TEST_CASE("a stress ensemble without a cell mass takes the default of its particles") {
+  const auto [gas_state, gas_cell] =
+      gdem::random_packing<T>({.particles = 40, .volume_fraction = 0.05});
+  gdem::particles<T> p; // the same gas at twice the size: W_g = N m a^2 / 2.2^2
+  for (std::size_t i = 0; i < gas_state.size(); ++i)
+    p.add_with_mass(gas_state.s[i], 2.0 * 2.0 * gas_state.radius[i], 8.0);
+  const gdem::triclinic_cell<T> cell(gas_cell.h() * 2.0);
+  const gdem::hooke<T> law(gdem::to_hooke_params(gdem::calibrate_hooke<T>(0.3)));
+  gdem::simulation sim(p, cell, law, gdem::constant_stress<T>({.pressure = 1e-4}),
+                       gdem::all_pairs<T>{}, 0.01);
+  CHECK(sim.ensemble().cell_mass() == doctest::Approx(gdem::default_cell_mass(p)));
+  CHECK(sim.ensemble().cell_mass() > 10.0 * gdem::default_cell_mass<T>(40));
+  gdem::constant_stress<T> given({.pressure = 1e-4, .cell_mass = 3.0});
+  gdem::simulation sim2(p, cell, law, given, gdem::all_pairs<T>{}, 0.01);
+  CHECK(sim2.ensemble().cell_mass() == 3.0);
+}
+
 namespace {
 /// An ensemble that does not say whether it reads the stress.
 struct silent_ensemble {

@@ -64,6 +64,14 @@ concept acts_on_particles = ensemble<E> &&
   e.act_on_particles(ctx, p);
 };
 
+/// An ensemble whose defaults depend on the particles (a stress ensemble's default cell mass
+/// W_g): the simulation calls `for_particles(p)` once, at construction.
+template <class E>
+concept sized_by_particles = ensemble<E> &&
+    requires(E e, const particles<typename E::scalar_type>& p) {
+  e.for_particles(p);
+};
+
 /// An ensemble with a cell momentum P_g that a checkpoint keeps and restores.
 template <class E>
 concept has_cell_momentum = ensemble<E> &&

@@ -22,6 +22,8 @@ public:
   using base::base;
 };
 
-static_assert(stress_driven<constant_stress<double>> && has_cell_momentum<constant_stress<double>>);
+static_assert(stress_driven<constant_stress<double>> &&
+              has_cell_momentum<constant_stress<double>> &&
+              sized_by_particles<constant_stress<double>>);
 
 } // namespace gdem

@@ -75,7 +75,14 @@ public:
     detail::require(std::isfinite(c_.shear_rate), "ensemble.shear_rate", "must be finite");
   }
 
-  /// Set the default cell mass for n particles if none was given.
+  /// Set the default cell mass for these particles (their mean mass and diameter) if none was
+  /// given; the simulation calls it at construction (sized_by_particles).
+  void for_particles(const particles<T>& p) {
+    if (c_.cell_mass == T(0))
+      c_.cell_mass = default_cell_mass<T>(p);
+  }
+
+  /// Set the default cell mass for n particles of diameter a and mass m if none was given.
   void for_particles(std::size_t n, T kn = T(1), T a = T(1), T m = T(1)) {
     if (c_.cell_mass == T(0))
       c_.cell_mass = default_cell_mass<T>(n, kn, a, m);

@@ -21,6 +21,7 @@ public:
 };
 
 static_assert(stress_driven<per_component_stress<double>> &&
-              has_cell_momentum<per_component_stress<double>>);
+              has_cell_momentum<per_component_stress<double>> &&
+              sized_by_particles<per_component_stress<double>>);
 
 } // namespace gdem

@@ -30,6 +30,7 @@ public:
 };
 
 static_assert(stress_driven<pressure_shear_rate<double>> &&
-              has_cell_momentum<pressure_shear_rate<double>>);
+              has_cell_momentum<pressure_shear_rate<double>> &&
+              sized_by_particles<pressure_shear_rate<double>>);
 
 } // namespace gdem

@@ -64,6 +64,8 @@ public:
       : p_(std::move(p)), cell_(std::move(cell)), law_(std::move(law)), ens_(std::move(ens)),
         nb_(std::move(nb)), opt_(opt), parts_(opt.threads) {
     validate();
+    if constexpr (sized_by_particles<Ensemble>)
+      ens_.for_particles(p_);
     if constexpr (threaded_build<Neighbour>)
       nb_.set_threads(opt_.threads);
     sort_.sort_at_next_build(opt_.sort_every);
