@@ -60,6 +60,44 @@ struct least_squares_result {
   bool converged = false;
 };
 
+namespace detail {
+
+/// The checks of weighted_least_squares' input, naming the argument at fault.
+template <scalar T>
+void check_fit_data(std::span<const T> x, std::span<const T> y, std::span<const T> sigma,
+                    std::size_t np) {
+  const std::size_t n = x.size();
+  require(y.size() == n, "fit.y", "must have one value per x");
+  require(sigma.empty() || sigma.size() == n, "fit.sigma", "must be empty or one per x");
+  require(n >= np && np > 0, "fit", "needs at least as many points as parameters");
+  for (std::size_t i = 0; i < n; ++i) {
+    require(std::isfinite(x[i]) && std::isfinite(y[i]), "fit", "data must be finite");
+    if (!sigma.empty())
+      require(std::isfinite(sigma[i]) && sigma[i] > T(0), "fit.sigma",
+              "errors must be finite and > 0");
+  }
+}
+
+/// chi^2, reduced chi^2, the covariance (J^T J)^-1 (NaN when singular; scaled by the reduced
+/// chi^2 if asked) and the standard errors of a finished fit.
+template <scalar T>
+void finish_fit(least_squares_result<T>& out, const dynamic_matrix<T>& jac, T chi2, bool scale) {
+  const T nan = std::numeric_limits<T>::quiet_NaN();
+  out.chi2 = chi2;
+  out.reduced_chi2 = out.dof > 0 ? chi2 / T(out.dof) : nan;
+  const dynamic_matrix<T> a = jac.transpose() * jac;
+  Eigen::FullPivLU<dynamic_matrix<T>> lu(a);
+  if (lu.isInvertible())
+    out.covariance = lu.inverse();
+  else
+    out.covariance = dynamic_matrix<T>::Constant(a.rows(), a.cols(), nan);
+  if (scale)
+    out.covariance *= out.reduced_chi2;
+  out.std_errors = out.covariance.diagonal().cwiseMax(T(0)).cwiseSqrt();
+}
+
+} // namespace detail
+
 /// Weighted least squares of y(x) by Levenberg–Marquardt. `model(x, p, grad)` returns f(x; p) and
 /// writes df/dp into grad (size p.size()). `sigma` empty: unit weights; otherwise one per point,
 /// finite and > 0.
@@ -70,15 +108,7 @@ least_squares_result<T> weighted_least_squares(Model&& model, std::span<const T>
                                                const least_squares_options<T>& opt = {}) {
   const std::size_t n = x.size();
   const auto np = static_cast<std::size_t>(p.size());
-  detail::require(y.size() == n, "fit.y", "must have one value per x");
-  detail::require(sigma.empty() || sigma.size() == n, "fit.sigma", "must be empty or one per x");
-  detail::require(n >= np && np > 0, "fit", "needs at least as many points as parameters");
-  for (std::size_t i = 0; i < n; ++i) {
-    detail::require(std::isfinite(x[i]) && std::isfinite(y[i]), "fit", "data must be finite");
-    if (!sigma.empty())
-      detail::require(std::isfinite(sigma[i]) && sigma[i] > T(0), "fit.sigma",
-                      "errors must be finite and > 0");
-  }
+  detail::check_fit_data(x, y, sigma, np);
   const auto ni = static_cast<Eigen::Index>(n);
   const auto npi = static_cast<Eigen::Index>(np);
   dynamic_vector<T> sw(ni); // sqrt of the weights
@@ -147,18 +177,7 @@ least_squares_result<T> weighted_least_squares(Model&& model, std::span<const T>
   }
   out.converged = out.converged || chi2 == T(0);
   out.parameters = p;
-  out.chi2 = chi2;
-  const T nan = std::numeric_limits<T>::quiet_NaN();
-  out.reduced_chi2 = out.dof > 0 ? chi2 / T(out.dof) : nan;
-  const dynamic_matrix<T> a = jac.transpose() * jac;
-  Eigen::FullPivLU<dynamic_matrix<T>> lu(a);
-  if (lu.isInvertible())
-    out.covariance = lu.inverse();
-  else
-    out.covariance = dynamic_matrix<T>::Constant(npi, npi, nan);
-  if (opt.scale_by_reduced_chi2)
-    out.covariance *= out.reduced_chi2;
-  out.std_errors = out.covariance.diagonal().cwiseMax(T(0)).cwiseSqrt();
+  detail::finish_fit(out, jac, chi2, opt.scale_by_reduced_chi2);
   return out;
 }
 
@@ -259,6 +278,50 @@ T linear_power_law(const power_law_form& f, std::span<const T> x, std::span<cons
   }
   return chi2;
 }
+
+/// The starting point of a power-law fit: the best exponent on the options' grid, with (offset,
+/// amplitude) solved linearly for each.
+template <scalar T>
+power_law_parameters<T> grid_start(const power_law_form& f, std::span<const T> x,
+                                   std::span<const T> y, std::span<const T> w,
+                                   const power_law_fit_options<T>& opt) {
+  T best = std::numeric_limits<T>::infinity();
+  power_law_parameters<T> start{};
+  for (std::size_t k = 0; k <= opt.exponent_steps; ++k) {
+    const T alpha = opt.exponent_min + (opt.exponent_max - opt.exponent_min) * T(k) /
+                                           T(std::max<std::size_t>(opt.exponent_steps, 1));
+    T c = 0, a = 0;
+    const T chi2 = linear_power_law<T>(f, x, y, w, alpha, c, a);
+    if (chi2 < best) {
+      best = chi2;
+      start = {c, a, alpha};
+    }
+  }
+  return start;
+}
+
+/// A least-squares result over (offset, amplitude, exponent) or (amplitude, exponent) as a
+/// power_law_fit over (offset, A, alpha).
+template <scalar T>
+power_law_fit<T> to_power_law_fit(rheology_law law, const power_law_form& f,
+                                  const least_squares_result<T>& r) {
+  power_law_fit<T> out;
+  out.law = law;
+  const Eigen::Index o = f.has_offset ? 1 : 0;
+  out.value = {f.has_offset ? r.parameters(0) : T(0), r.parameters(o), r.parameters(o + 1)};
+  out.std_error = {f.has_offset ? r.std_errors(0) : T(0), r.std_errors(o), r.std_errors(o + 1)};
+  const Eigen::Index shift = f.has_offset ? 0 : 1;
+  for (Eigen::Index a = 0; a < r.covariance.rows(); ++a)
+    for (Eigen::Index b = 0; b < r.covariance.cols(); ++b)
+      out.covariance(a + shift, b + shift) = r.covariance(a, b);
+  out.chi2 = r.chi2;
+  out.reduced_chi2 = r.reduced_chi2;
+  out.n_points = r.n_points;
+  out.dof = r.dof;
+  out.iterations = r.iterations;
+  out.converged = r.converged;
+  return out;
+}
 } // namespace detail
 
 /// Fit one law to points (I_i, y_i) with errors sigma_y (empty: unweighted) and optionally errors
@@ -286,19 +349,7 @@ power_law_fit<T> fit_power_law(rheology_law law, std::span<const T> inertial, st
     w[i] = sigma_y.empty() ? T(1) : T(1) / (sigma_y[i] * sigma_y[i]);
   }
 
-  // Starting point: best exponent on a grid, (offset, amplitude) linear for each.
-  T best = std::numeric_limits<T>::infinity();
-  power_law_parameters<T> start{};
-  for (std::size_t k = 0; k <= opt.exponent_steps; ++k) {
-    const T alpha = opt.exponent_min + (opt.exponent_max - opt.exponent_min) * T(k) /
-                                           T(std::max<std::size_t>(opt.exponent_steps, 1));
-    T c = 0, a = 0;
-    const T chi2 = detail::linear_power_law<T>(f, x, y, w, alpha, c, a);
-    if (chi2 < best) {
-      best = chi2;
-      start = {c, a, alpha};
-    }
-  }
+  const power_law_parameters<T> start = detail::grid_start<T>(f, x, y, w, opt);
 
   // Parameter vector: (offset, amplitude, exponent) or (amplitude, exponent).
   auto model = [&f](T xi, const dynamic_vector<T>& p, dynamic_vector<T>& grad) {
@@ -348,22 +399,7 @@ power_law_fit<T> fit_power_law(rheology_law law, std::span<const T> inertial, st
     }
   }
 
-  power_law_fit<T> out;
-  out.law = law;
-  const Eigen::Index o = f.has_offset ? 1 : 0;
-  out.value = {f.has_offset ? r.parameters(0) : T(0), r.parameters(o), r.parameters(o + 1)};
-  out.std_error = {f.has_offset ? r.std_errors(0) : T(0), r.std_errors(o), r.std_errors(o + 1)};
-  const Eigen::Index shift = f.has_offset ? 0 : 1; // place into (offset, A, alpha)
-  for (Eigen::Index a = 0; a < r.covariance.rows(); ++a)
-    for (Eigen::Index b = 0; b < r.covariance.cols(); ++b)
-      out.covariance(a + shift, b + shift) = r.covariance(a, b);
-  out.chi2 = r.chi2;
-  out.reduced_chi2 = r.reduced_chi2;
-  out.n_points = r.n_points;
-  out.dof = r.dof;
-  out.iterations = r.iterations;
-  out.converged = r.converged;
-  return out;
+  return detail::to_power_law_fit<T>(law, f, r);
 }
 
 /// Convenience overload for contiguous ranges (std::vector, std::array, ...).
