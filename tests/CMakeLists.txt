@@ -34,6 +34,7 @@ gdem_add_test_area(io)         # checkpoints and restarts
 gdem_add_test_area(numeric)    # convergence orders, conservation, closed-form cases
 gdem_add_test_area(regression) # one file per fixed bug, named by what broke
 gdem_add_test_area(driver)
+gdem_add_test_area(run)        # the run layer: steady state, outputs
 
 # gdem-run command-line behaviour (needs the examples).
 if(GDEM_BUILD_EXAMPLES)

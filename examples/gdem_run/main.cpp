@@ -218,6 +218,7 @@ int main(int argc, char** argv) {
     summary_options so;
     so.diameter = su.mean_diameter;
     so.density = cfg.density;
+    with_entry<ensemble_table>(cfg.type, [&](auto e) { so.watch = decltype(e)::steady; });
     const gdem::io::json summary =
         summarise(production_rows(ctx.out("thermo.csv").string()), meta["parameters"], so);
     gdem::io::write_atomically(ctx.out("summary.json").string(), summary.dump());

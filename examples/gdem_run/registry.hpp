@@ -39,6 +39,7 @@ inline constexpr std::array<std::string_view, 8> stress_keys{
 template <class Ensemble>
 struct stress_entry {
   static constexpr std::array<std::string_view, 8> uses = stress_keys;
+  static constexpr gdem::steady_signals steady = gdem::stress_controlled_signals;
   template <class Law, class Nb>
   static void run(run_context& ctx, const Law& law, const Nb& nb) {
     run_stress<Law, Ensemble>(ctx, law, nb);
@@ -56,6 +57,7 @@ struct pressure_shear_rate_entry {
       "ensemble.pressure",       "ensemble.cell_mass",        "ensemble.cell_frequency",
       "run.preparation",         "run.preparation_max_steps", "run.max_inertial_number",
       "run.min_volume_fraction", "ensemble.shear_rate"};
+  static constexpr gdem::steady_signals steady = gdem::pressure_rate_signals;
   template <class Law, class Nb>
   static void run(run_context& ctx, const Law& law, const Nb& nb) {
     run_stress<Law, gdem::pressure_shear_rate<T>>(ctx, law, nb);
@@ -65,6 +67,7 @@ struct constant_volume_entry {
   static constexpr std::string_view name = "constant_volume";
   static constexpr std::array<std::string_view, 3> uses{
       "ensemble.shear_rate", "ensemble.volume_fraction", "run.compression_rate"};
+  static constexpr gdem::steady_signals steady = gdem::fixed_volume_signals;
   template <class Law, class Nb>
   static void run(run_context& ctx, const Law& law, const Nb& nb) {
     run_volume(ctx, law, nb);
@@ -73,6 +76,7 @@ struct constant_volume_entry {
 struct fixed_cell_entry {
   static constexpr std::string_view name = "fixed_cell";
   static constexpr std::array<std::string_view, 0> uses{};
+  static constexpr gdem::steady_signals steady = gdem::fixed_volume_signals;
   template <class Law, class Nb>
   static void run(run_context& ctx, const Law& law, const Nb& nb) {
     run_fixed(ctx, law, nb);

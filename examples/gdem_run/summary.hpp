@@ -1,6 +1,7 @@
 // gdem-run: summary.json — the steady state of a run (docs/theory.md §§5 and 6).
 //
-// Steady window: gdem::steady_state_start on phi and on the slope of F_xy (drift between the
+// Steady window: gdem::steady_state_start on the series the ensemble leaves free (phi and the
+// slope of F_xy under imposed stress, p and sigma_xy at fixed volume and rate; drift between the
 // halves of the tail within two standard errors, with a blocking plateau); if no start passes,
 // the second half of production is used and steady_state_found = false.
 // Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
@@ -33,6 +34,7 @@ struct summary_options {
   double diameter = 1, density = 6.0 / 3.141592653589793;
   std::size_t sub_blocks = 16;
   double min_strain = 0.1, min_inertial_number = 1e-5;
+  gdem::steady_signals watch = gdem::stress_controlled_signals; ///< the ensemble's free series
 };
 
 /// L over [a, b] from the continuous deformation gradient: log(F_b F_a^-1) / (t_b - t_a).
@@ -56,16 +58,27 @@ inline gdem::io::json summarise(const std::vector<sample>& all, const gdem::io::
     out["note"] = "too few production samples for a summary";
     return out;
   }
-  std::vector<double> t, phi, fxy;
+  std::vector<double> t, phi, fxy, p, sxy;
   for (const auto& s : all) {
     t.push_back(s.time);
     phi.push_back(s.phi);
     fxy.push_back(s.f(0, 1));
+    p.push_back(s.p);
+    sxy.push_back(s.sigma(0, 1));
   }
-  const auto start = gdem::steady_state_start(phi, t, fxy);
+  const auto start =
+      gdem::steady_state_start(gdem::run_series<double>{t, phi, fxy, p, sxy}, o.watch);
   const std::size_t k0 = start ? *start : all.size() / 2;
   const std::vector<sample> w(all.begin() + static_cast<long>(k0), all.end());
   out["steady_state_found"] = start.has_value();
+  json watched = json::make_array();
+  for (const auto& [on, name] : {std::pair{o.watch.phi, "phi"},
+                                 {o.watch.shear_rate, "shear_rate"},
+                                 {o.watch.pressure, "p"},
+                                 {o.watch.shear_stress, "sigma_xy"}})
+    if (on)
+      watched.push_back(name);
+  out["steady_state_watched"] = watched;
   out["steady_start_step"] = w.front().step;
   out["samples"] = w.size();
 

@@ -21,6 +21,9 @@
 // to those rates (rate i, i.e. interval [t_i, t_{i+1}], maps back to sample i). F must be the
 // continuous deformation gradient (docs/theory.md §3), never a flipped cell tilt.
 // The combined test for a run (phi and F_xy) returns the later of the two starts.
+// Which series a run's test watches is a property of its ensemble: those the ensemble leaves free
+// (steady_signals). A fixed-volume, fixed-rate ensemble imposes phi and F_xy, so it watches the
+// pressure and the shear stress; a stress ensemble watches phi and the slope of F_xy.
 #pragma once
 
 #include "gdem/stats/blocking.hpp"
@@ -144,6 +147,45 @@ std::optional<std::size_t> steady_state_start(const R1& phi, const R2& t, const 
   if (!a || !b)
     return std::nullopt;
   return std::max(*a, *b);
+}
+
+/// The series a run's steady-state test watches (header comment).
+struct steady_signals {
+  bool phi = false, shear_rate = false, pressure = false, shear_stress = false;
+};
+/// Stress imposed, phi and the shear rate free (constant_stress, per_component_stress).
+inline constexpr steady_signals stress_controlled_signals{true, true, false, false};
+/// Pressure and shear rate imposed, phi and the shear stress free (pressure_shear_rate).
+inline constexpr steady_signals pressure_rate_signals{true, false, false, true};
+/// Volume and shear rate imposed, the stress free (constant_volume, fixed_cell).
+inline constexpr steady_signals fixed_volume_signals{false, false, true, true};
+
+/// A run's series, sampled at the same times t; a series the signals do not watch may be empty.
+template <scalar T = double>
+struct run_series {
+  std::span<const T> t, phi, f_xy, pressure, shear_stress;
+};
+
+/// The run-level test over the watched series: the latest of their starts, or nullopt if any
+/// watched series never becomes steady (or none is watched).
+template <scalar T>
+std::optional<std::size_t> steady_state_start(const run_series<T>& s, const steady_signals& w,
+                                              const steady_state_options& opt = {}) {
+  std::optional<std::size_t> start;
+  bool ok = w.phi || w.shear_rate || w.pressure || w.shear_stress;
+  auto watch = [&](bool on, const std::optional<std::size_t>& k) {
+    if (!on)
+      return;
+    ok = ok && k.has_value();
+    if (k)
+      start = std::max(start.value_or(0), *k);
+  };
+  watch(w.phi, w.phi ? steady_state_start(s.phi, opt) : std::nullopt);
+  watch(w.shear_rate,
+        w.shear_rate ? steady_state_start_from_strain(s.t, s.f_xy, opt) : std::nullopt);
+  watch(w.pressure, w.pressure ? steady_state_start(s.pressure, opt) : std::nullopt);
+  watch(w.shear_stress, w.shear_stress ? steady_state_start(s.shear_stress, opt) : std::nullopt);
+  return ok ? start : std::nullopt;
 }
 
 } // namespace gdem
