@@ -1,4 +1,5 @@
-// Checkpoints and restarts (io/checkpoint.hpp, simulation::set_contact_histories): the file keeps
+// Checkpoints and the approximate restart of format 3 (io/checkpoint.hpp,
+// simulation::set_contact_histories; the exact one: test_restart.cpp): the file keeps
 // every number exactly, a restart reproduces the re-evaluated original bitwise, the springs and
 // the cell momentum matter, and bad files and histories are refused by line and key.
 #include "support/support.hpp"
@@ -53,6 +54,13 @@ std::string at_line(std::size_t n) {
 /// Number of lines of a text that ends with a newline.
 std::size_t lines_in(const std::string& text) {
   return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
+
+/// The same checkpoint in format 3: no continuation block, no end line.
+std::string as_version3(std::string text) {
+  const std::size_t c = text.find("\ncontinuation ");
+  text.erase(c == std::string::npos ? text.rfind("end\n") : c + 1);
+  return text.replace(0, std::string("gdem_checkpoint 4").size(), "gdem_checkpoint 3");
 }
 
 /// Write `body` to `path` and require the reader to refuse it with a message containing `what`.
@@ -130,8 +138,10 @@ void bitwise_restart(unsigned threads, std::size_t sort_every) {
 
   temp_file f("restart.txt");
   gdem::io::write_checkpoint(f.path, ck);
-  CHECK(slurp(f.path).rfind("gdem_checkpoint 3\n", 0) == 0);
+  CHECK(slurp(f.path).rfind("gdem_checkpoint 4\n", 0) == 0);
+  put(f.path, as_version3(slurp(f.path))); // the approximate restart of format 3
   const auto back = gdem::io::read_checkpoint<T>(f.path);
+  REQUIRE(!back.continuation);
   // The round trip through 17 significant digits is exact.
   CHECK(back.time == ck.time);
   CHECK(back.step == ck.step);
@@ -283,7 +293,7 @@ TEST_CASE("a bad checkpoint is refused with its file and line") {
   a.run(100);
   temp_file good("good.txt"), bad("bad.txt");
   gdem::io::write_checkpoint(good.path, gdem::io::make_checkpoint(a, a.time(), a.step_count()));
-  const std::string text = slurp(good.path);
+  const std::string text = as_version3(slurp(good.path));
   const std::size_t at = text.find("\ncontacts ");
   REQUIRE(at != std::string::npos);
   const std::string head = text.substr(0, at + 1);
@@ -301,8 +311,8 @@ TEST_CASE("a bad checkpoint is refused with its file and line") {
           at_line(contact_line + 2) + "contact 3 7 appears twice");
   refused(head + "junk\n", "expected 'contacts <K>' or the end of the file");
   std::string v4 = text;
-  v4.replace(0, std::string("gdem_checkpoint 3").size(), "gdem_checkpoint 4");
-  refused(v4, "not a gdem checkpoint of version 1 to 3");
+  v4.replace(0, std::string("gdem_checkpoint 3").size(), "gdem_checkpoint 5");
+  refused(v4, "not a gdem checkpoint of version 1 to 4");
   refused(head, "unexpected end of file, expected 'contacts <K>'"); // cut before its contacts
   std::string v2 = head; // version 2: the contacts section is optional
   v2.replace(0, std::string("gdem_checkpoint 3").size(), "gdem_checkpoint 2");
@@ -332,7 +342,8 @@ TEST_CASE("a restart without springs still recomputes the forces with the cell m
   };
   auto a = make(su.start.first, su.start.second);
   a.run(300);
-  const auto ck = gdem::io::make_checkpoint(a, a.time(), a.step_count());
+  auto ck = gdem::io::make_checkpoint(a, a.time(), a.step_count());
+  ck.continuation.reset(); // the approximate restart of format 3
   CHECK(ck.contacts.empty());
   REQUIRE(ck.cell_momentum);
   auto b = make(ck.p, ck.cell);
@@ -380,7 +391,7 @@ TEST_CASE("a version-1 checkpoint is still read, and a malformed section is refu
   a.run(100);
   temp_file f("v1.txt");
   gdem::io::write_checkpoint(f.path, gdem::io::make_checkpoint(a, a.time(), a.step_count()));
-  const std::string v2 = slurp(f.path);
+  const std::string v2 = as_version3(slurp(f.path));
   // Version 1: no cell_momentum line, no contacts section.
   std::string v1 = v2.substr(0, v2.find("\ncontacts ") + 1);
   const std::size_t m = v1.find("cell_momentum ");

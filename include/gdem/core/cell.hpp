@@ -59,6 +59,13 @@ public:
     m_tot_.setIdentity();
   }
 
+  /// A cell exactly as saved: H, the reference of F and the flip product (a restart).
+  void restore(const mat3<T>& h, const mat3<T>& h_init, const int_mat3& m_tot) {
+    set_h(h);
+    h_init_ = h_init;
+    m_tot_ = m_tot;
+  }
+
   /// Replace H by a continuously deformed cell (flips are not applied here).
   void set_h(const mat3<T>& h) {
     detail::require(h(1, 0) == T(0) && h(2, 0) == T(0) && h(2, 1) == T(0), "cell.H",

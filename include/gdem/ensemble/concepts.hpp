@@ -22,6 +22,7 @@
 #include "gdem/core/particles.hpp"
 
 #include <concepts>
+#include <vector>
 
 namespace gdem {
 
@@ -70,6 +71,17 @@ concept has_cell_momentum = ensemble<E> &&
     requires(E e, const E& ce, const mat3<typename E::scalar_type>& g) {
   { ce.cell_momentum() } -> std::convertible_to<mat3<typename E::scalar_type>>;
   e.set_cell_momentum(g);
+};
+
+/// An ensemble whose dynamic state (beyond its configuration) a checkpoint keeps exactly:
+/// continuation_state() lists it as reals, set_continuation_state(v) restores it bit for bit
+/// (parameter_error "ensemble.continuation" for a list of another length). An ensemble without
+/// it is taken to have none beyond its cell momentum (has_cell_momentum).
+template <class E>
+concept restartable_ensemble = ensemble<E> &&
+    requires(const E& ce, E e, const std::vector<typename E::scalar_type>& v) {
+  { ce.continuation_state() } -> std::same_as<std::vector<typename E::scalar_type>>;
+  e.set_continuation_state(v);
 };
 
 } // namespace gdem

@@ -10,7 +10,9 @@
 
 #include "gdem/ensemble/concepts.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace gdem {
 
@@ -35,6 +37,14 @@ public:
   [[nodiscard]] mat3<T> velocity_gradient() const noexcept { return l_; }
   [[nodiscard]] bool mtk() const noexcept { return false; }
   [[nodiscard]] T cell_energy(const triclinic_cell<T>&) const noexcept { return T(0); }
+  /// The exact dynamic state (restartable_ensemble): L, column-major.
+  [[nodiscard]] std::vector<T> continuation_state() const {
+    return std::vector<T>(l_.data(), l_.data() + 9);
+  }
+  void set_continuation_state(const std::vector<T>& v) {
+    detail::require(v.size() == 9, "ensemble.continuation", "expected the 9 components of L");
+    std::copy(v.begin(), v.end(), l_.data());
+  }
 
 private:
   mat3<T> l_ = mat3<T>::Zero();

@@ -15,8 +15,10 @@
 
 #include "gdem/ensemble/concepts.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 namespace gdem {
 
@@ -158,6 +160,18 @@ public:
   }
   /// Accumulated work of the applied shear stress (for the extended-energy balance).
   [[nodiscard]] T shear_work() const noexcept { return work_; }
+  /// The exact dynamic state (restartable_ensemble): P_g (column-major), then the shear work.
+  [[nodiscard]] std::vector<T> continuation_state() const {
+    std::vector<T> v(pg_.data(), pg_.data() + 9);
+    v.push_back(work_);
+    return v;
+  }
+  void set_continuation_state(const std::vector<T>& v) {
+    detail::require(v.size() == 10, "ensemble.continuation", "expected P_g and the shear work");
+    std::copy(v.begin(), v.begin() + 9, pg_.data());
+    work_ = v[9];
+    update_l();
+  }
 
 private:
   void update_l() {

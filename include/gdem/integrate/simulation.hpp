@@ -19,7 +19,8 @@
 //
 // The parts of the step live in integrate/detail/: particle_pass (steps 4-5 and 8 over a particle
 // range), force_kernel (step 7 over a row range), force_parts (the threads), pair_state (the list
-// with its histories) and spatial_sort.
+// with its histories), spatial_sort and continuation (what a checkpoint keeps for an exact
+// restart).
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -28,8 +29,10 @@
 #include "gdem/core/linalg.hpp"
 #include "gdem/core/pair_list.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/core/state_record.hpp"
 #include "gdem/detail/timing.hpp"
 #include "gdem/ensemble/concepts.hpp"
+#include "gdem/integrate/detail/continuation.hpp"
 #include "gdem/integrate/detail/force_kernel.hpp"
 #include "gdem/integrate/detail/force_parts.hpp"
 #include "gdem/integrate/detail/pair_state.hpp"
@@ -129,17 +132,7 @@ public:
   /// tangential springs once more and re-evaluate the damping at end-of-step velocities); the pair
   /// list is remapped to the new slots and rebuilt, histories by id, at the next force pass.
   void reorder(const std::vector<std::size_t>& order) {
-    const std::size_t n = p_.size();
-    detail::require(order.size() == n, "reorder.order", "must be a permutation of the slots");
-    std::vector<std::uint32_t>& slot = sort_slot_; // scratch: a sort allocates nothing
-    slot.assign(n, static_cast<std::uint32_t>(n));
-    for (std::size_t k = 0; k < n; ++k) {
-      detail::require(order[k] < n && slot[order[k]] == n, "reorder.order",
-                      "must be a permutation of the slots");
-      slot[order[k]] = static_cast<std::uint32_t>(k);
-    }
-    p_.permute(order, sort_seen_);
-    pairs_.renumber(slot);
+    sort_.apply(order, p_, pairs_);
     force_rebuild_ = true;
   }
 
@@ -152,29 +145,28 @@ public:
     return out;
   }
 
-  /// Give the pairs these histories (every other pair: none), as on a restart: the list is
-  /// rebuilt (the particles sorted first when spatial sorting is on, so that two restarts from
-  /// the same state sort alike), the histories are matched by particle id, and the forces and
-  /// stress are recomputed without changing the springs (history_dt = 0, as LAMMPS's setup does).
-  /// The damping terms then see v(t), where the running integrator used half-step velocities: a
-  /// restarted run agrees with the uninterrupted one to O(gamma dt), two restarts from the same
-  /// state bitwise. A contact whose pair is not in the rebuilt list is dropped. Returns the number
-  /// of pairs holding an active history. Throws parameter_error("contact_histories") for ids
-  /// a >= b, an id above the largest particle id, or a pair given twice (nothing changed then).
+  /// Give the pairs these histories (every other pair: none), as on an approximate restart: the
+  /// list is rebuilt (sorted first when spatial sorting is on), the histories matched by particle
+  /// id, and forces and stress recomputed without changing the springs (history_dt = 0, as
+  /// LAMMPS's setup does); the damping then sees v(t), not the half-step velocities, so the run
+  /// agrees with the uninterrupted one to O(gamma dt) (load_continuation is exact). A contact
+  /// whose pair is not in the rebuilt list is dropped. Returns the pairs holding an active
+  /// history. Throws parameter_error("contact_histories") for ids a >= b, an id above the
+  /// largest, or a pair given twice (nothing changed then).
   std::size_t set_contact_histories(const std::vector<id_history<typename Law::history_type>>& h) {
-    particle_id max_id = 0;
-    for (const auto id : p_.id)
-      max_id = std::max(max_id, id);
-    pairs_.give(h, max_id);
-    force_rebuild_ = true;
-    forces_zeroed_ = false;
-    kinetic_fresh_ = false; // summed again in the (possibly new) particle order
-    motion_noted_ = false;
-    sort_.sort_at_next_build(opt_.sort_every);
-    compute_forces(T(0));
-    pairs_.restore_given(h, max_id, p_.id);
-    compute_stress();
-    return pairs_.history().active_count();
+    return detail::continuation<simulation>::give_histories(*this, h);
+  }
+
+  /// The exact continuation state (detail::continuation; io/checkpoint.hpp keeps it).
+  void save_continuation(state_record<T>& rec) const {
+    detail::continuation<simulation>::save(*this, rec);
+  }
+  /// Continue exactly from saved tables with these particles (saved slot order) and cell: the
+  /// next steps are bitwise the saved run's at the same thread count. parameter_error
+  /// ("checkpoint") names the table for another law, ensemble, strategy or N.
+  void load_continuation(const particles<T>& p, const triclinic_cell<T>& cell,
+                         const state_record<T>& rec) {
+    detail::continuation<simulation>::load(*this, p, cell, rec);
   }
 
   /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
@@ -332,20 +324,11 @@ public:
   [[nodiscard]] T solid_volume_fraction() const { return p_.total_solid_volume() / cell_.volume(); }
 
 private:
+  friend struct detail::continuation<simulation>;
   using kick_coefficients = detail::kick_coefficients<T>;
 
-  /// Forces, torques and stress of the current state without changing it: the springs are not
-  /// advanced (history_dt = 0) and are afterwards exactly those before, also where that pass's
-  /// Coulomb cap would have rescaled them.
-  void forces_of_state() {
-    const auto h = contact_histories();
-    particle_id max_id = 0;
-    for (const auto id : p_.id)
-      max_id = std::max(max_id, id);
-    compute_forces(T(0));
-    pairs_.restore_given(h, max_id, p_.id);
-    compute_stress();
-  }
+  /// Forces, torques and stress of the current state; the springs are exactly those before.
+  void forces_of_state() { detail::continuation<simulation>::forces_of_state(*this); }
 
   /// Steps 2-3 (detail::plan_cell_step); throws simulation_error with the ensemble restored to
   /// `before` (nothing else has changed yet) for a non-finite L or a collapsing cell.
@@ -599,13 +582,10 @@ private:
   detail::force_kernel<Law> kernel_; ///< the force pass and its scratch
   detail::spatial_sort sort_;        ///< when to sort, and the order
   bool force_rebuild_ = true;        ///< the next list update must rebuild
-  // Scratch of reorder (kept so that a sort allocates nothing once grown).
-  std::vector<std::uint32_t> sort_slot_;
-  std::vector<std::uint8_t> sort_seen_;
-  bool forces_zeroed_ = false; ///< f and torque were zeroed by step()'s drift pass
-  bool torques_zero_ = false;  ///< all torques are zero (laws without spin; cleared by state())
-  std::vector<T> motion_;      ///< per slot: the largest |ds|^2 of the last drift pass
-  bool motion_noted_ = false;  ///< motion_ describes all motion since the last list update
+  bool forces_zeroed_ = false;       ///< f and torque were zeroed by step()'s drift pass
+  bool torques_zero_ = false; ///< all torques are zero (laws without spin; cleared by state())
+  std::vector<T> motion_;     ///< per slot: the largest |ds|^2 of the last drift pass
+  bool motion_noted_ = false; ///< motion_ describes all motion since the last list update
   T cutoff_ = 0;
   mat3<T> virial_ = mat3<T>::Zero();
   mutable mat3<T> sigma_ = mat3<T>::Zero();

@@ -1,39 +1,51 @@
 // gdem/io/checkpoint.hpp — plain-text snapshot of a simulation (write and validated read).
 //
-// Format (version 3), whitespace separated, '#' starts a comment line:
-//   gdem_checkpoint 3
+// Format (version 4), whitespace separated, '#' starts a comment line:
+//   gdem_checkpoint 4
 //   time <t> step <n>
-//   phase <preparation|production> <steps in the phase> <step target>     (optional)
+//   phase <preparation|production> <steps in the phase> <step target> <time offset>  (optional)
 //   cell <Lx> <xy> <xz> <Ly> <yz> <Lz>
 //   cell_momentum <P00> <P01> <P02> <P11> <P12> <P22>                      (optional)
-//   deformation <F00> <F01> <F02> <F10> ... <F22>        (optional, version 3, row-major)
+//   deformation <F00> <F01> <F02> <F10> ... <F22>                          (optional, row-major)
 //   particles <N>
-//   <id> <diameter> <mass> <sx> <sy> <sz> <vx> <vy> <vz> <wx> <wy> <wz>     (N lines)
-//   contacts <K>                                   (required in version 3, K = 0 when none)
+//   <id> <diameter> <mass> <sx> <sy> <sz> <vx> <vy> <vz> <wx> <wy> <wz>     (N lines, slot order)
+//   contacts <K>                                              (required, K = 0 when none)
 //   <id_a> <id_b> <ux> <uy> <uz>                                             (K lines)
+//   continuation <M>                                                        (optional)
+//   table <key> <real|int|name> <rows> <cols>, then <rows> lines of <cols> values (M times)
+//   end
 // The phase line is the driver's place in its protocol (gdem-run resumes a preparation or a
-// production from it; the target is the preparation's compression steps, else 0); the
-// deformation line is the continuous deformation gradient the driver reports at that state.
-// s are reduced coordinates in [0, 1), v peculiar velocities, w angular velocities; the cell
-// momentum is the upper-triangular P_g of the stress-controlled ensembles (docs/theory.md §4); a
-// contact line is the tangential spring u of the pair (id_a < id_b) as id_a sees it (docs/theory.md
-// §2). Numbers are written with 17 significant digits, so a double survives the round trip
-// exactly. Versions 1 (no cell momentum, no contacts) and 2 (optional contacts, no phase) are
-// still read; a restart from it starts
-// the springs and the cell momentum from zero. Reading checks every field and throws
-// parameter_error("checkpoint", ...) naming the file and line (a file cut anywhere is refused:
-// version 3 always ends with its contacts section). Files are written to
-// <path>.tmp and renamed, so an interrupted write never replaces a good checkpoint.
+// production from it; the target is the preparation's compression steps, else 0; the time
+// offset is the time the driver adds to the simulation's); the deformation line is the
+// continuous deformation gradient the driver reports at that state. s are reduced coordinates
+// in [0, 1), v peculiar velocities, w angular velocities; the cell momentum is the
+// upper-triangular P_g of the stress-controlled ensembles (docs/theory.md §4); a contact line is
+// the tangential spring u of the pair (id_a < id_b) as id_a sees it (docs/theory.md §2).
+// Numbers are written with 17 significant digits (the continuation's in their shortest exact
+// form), so a double survives the round trip exactly.
 //
-// make_checkpoint(sim, time, step) captures a simulation; resume(sim, ck) gives a simulation
-// built from ck.p and ck.cell the cell momentum and springs (simulation::set_contact_histories
-// says what a restart reproduces). Particle ids must be 0..N-1 (as particles::add and
+// The continuation block is what the next step reads beyond the particles and the cell
+// (detail::continuation: forces, torques, stress, the pair list in its order with its
+// histories, the neighbour strategy's build reference, counters): resume() from a checkpoint
+// with it continues bitwise as the saved run would have at the same thread count. Without it
+// (versions 1 to 3, or write_checkpoint of bare particles) a restart is approximate: the list
+// is rebuilt and the forces recomputed (simulation::set_contact_histories). Versions 1 (no cell
+// momentum, no contacts), 2 (optional contacts, no phase) and 3 (no continuation, no end line)
+// are still read. Reading checks every field and throws parameter_error("checkpoint", ...)
+// naming the file and line (a file cut anywhere is refused: version 4 ends with "end", version
+// 3 with its contacts section). Files are written to <path>.tmp and renamed, so an interrupted
+// write never replaces a good checkpoint.
+//
+// make_checkpoint(sim, time, step) captures a simulation; resume(sim, ck) continues a
+// simulation built from ck.p and ck.cell. Particle ids must be 0..N-1 (as particles::add and
 // random_packing give them, and as reordering keeps them) for a file to be read back.
 #pragma once
 
 #include "gdem/contact/history.hpp"
 #include "gdem/core/cell.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/core/state_record.hpp"
+#include "gdem/ensemble/concepts.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -46,6 +58,104 @@
 #include <vector>
 
 namespace gdem::io {
+
+namespace detail {
+
+template <scalar T>
+void write_continuation(std::ostream& os, const state_record<T>& rec) {
+  using kind = typename state_record<T>::kind;
+  os << "continuation " << rec.tables.size() << "\n";
+  for (const auto& t : rec.tables) {
+    os << "table " << t.key << ' '
+       << (t.k == kind::real      ? "real"
+           : t.k == kind::integer ? "int"
+                                  : "name")
+       << ' ' << t.rows << ' ' << t.cols << "\n";
+    if (t.k == kind::name) {
+      os << t.text << "\n";
+      continue;
+    }
+    std::string line;
+    for (std::size_t r = 0; r < t.rows; ++r) {
+      line.clear();
+      for (std::size_t c = 0; c < t.cols; ++c) {
+        if (c > 0)
+          line += ' ';
+        const std::size_t q = r * t.cols + c;
+        line += t.k == kind::real ? state_record<T>::format(t.reals[q]) : std::to_string(t.ints[q]);
+      }
+      os << line << '\n';
+    }
+  }
+}
+
+/// Split a line into whitespace-separated tokens.
+inline std::vector<std::string> tokens(const std::string& line) {
+  std::vector<std::string> out;
+  std::istringstream ss(line);
+  std::string t;
+  while (ss >> t)
+    out.push_back(t);
+  return out;
+}
+
+/// The tables of a continuation block of `m` tables; `next(what)` reads the next line into
+/// `line`, `fail(what)` throws at the current line, `lineno` is the current line's number.
+template <scalar T, class Next, class Fail>
+state_record<T> read_continuation(std::size_t m, const std::string& path, const std::string& line,
+                                  const std::size_t& lineno, Next&& next, Fail&& fail) {
+  using kind = typename state_record<T>::kind;
+  state_record<T> rec;
+  rec.source = path;
+  for (std::size_t q = 0; q < m; ++q) {
+    next("continuation table");
+    const std::vector<std::string> head = tokens(line);
+    typename state_record<T>::table t;
+    std::uint64_t rows = 0, cols = 0;
+    if (head.size() != 5 || head[0] != "table" || !state_record<T>::parse(head[3], rows) ||
+        !state_record<T>::parse(head[4], cols) ||
+        (head[2] != "real" && head[2] != "int" && head[2] != "name") || cols > 64 ||
+        rows > (std::uint64_t(1) << 40))
+      fail("expected 'table <key> <real|int|name> <rows> <cols>'");
+    t.key = head[1];
+    t.k = head[2] == "real" ? kind::real : head[2] == "int" ? kind::integer : kind::name;
+    t.rows = static_cast<std::size_t>(rows);
+    t.cols = static_cast<std::size_t>(cols);
+    t.line = lineno;
+    if (t.k == kind::name) {
+      next("continuation name");
+      const std::vector<std::string> v = tokens(line);
+      if (t.rows != 1 || t.cols != 1 || v.size() != 1)
+        fail("expected one name for table '" + t.key + "'");
+      t.text = v[0];
+      rec.tables.push_back(std::move(t));
+      continue;
+    }
+    (t.k == kind::real ? t.reals.reserve(t.rows * t.cols) : t.ints.reserve(t.rows * t.cols));
+    for (std::size_t r = 0; r < t.rows; ++r) {
+      next("continuation row");
+      const std::vector<std::string> v = tokens(line);
+      if (v.size() != t.cols)
+        fail("table '" + t.key + "': expected " + std::to_string(t.cols) + " values");
+      for (const std::string& x : v) {
+        T d = 0;
+        std::uint64_t u = 0;
+        if (t.k == kind::real ? !state_record<T>::parse(x, d) || !std::isfinite(d)
+                              : !state_record<T>::parse(x, u))
+          fail("table '" + t.key + "': '" + x + "' is not " +
+               (t.k == kind::real ? "a finite real" : "an unsigned integer"));
+        if (t.k == kind::real)
+          t.reals.push_back(d);
+        else
+          t.ints.push_back(u);
+      }
+    }
+    rec.tables.push_back(std::move(t));
+  }
+  return rec;
+}
+
+} // namespace detail
 
 template <scalar T>
 struct checkpoint {
@@ -61,9 +171,12 @@ struct checkpoint {
   struct run_phase {
     std::string name; ///< "preparation" or "production"
     std::uint64_t steps = 0, target = 0;
+    T time_offset = 0; ///< version 4
   };
   std::optional<run_phase> phase = std::nullopt;
   std::optional<mat3<T>> deformation = std::nullopt;
+  // Version 4: the exact continuation state (simulation::save_continuation).
+  std::optional<state_record<T>> continuation = std::nullopt;
 };
 
 template <scalar T>
@@ -75,10 +188,11 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
     if (!os)
       throw std::runtime_error("cannot write checkpoint '" + tmp + "'");
     os << std::setprecision(17);
-    os << "gdem_checkpoint 3\n";
+    os << "gdem_checkpoint 4\n";
     os << "time " << ck.time << " step " << ck.step << "\n";
     if (ck.phase)
-      os << "phase " << ck.phase->name << ' ' << ck.phase->steps << ' ' << ck.phase->target << "\n";
+      os << "phase " << ck.phase->name << ' ' << ck.phase->steps << ' ' << ck.phase->target << ' '
+         << ck.phase->time_offset << "\n";
     const mat3<T>& h = ck.cell.h();
     os << "cell " << h(0, 0) << ' ' << h(0, 1) << ' ' << h(0, 2) << ' ' << h(1, 1) << ' ' << h(1, 2)
        << ' ' << h(2, 2) << "\n";
@@ -108,6 +222,9 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
     os << "contacts " << ck.contacts.size() << "\n";
     for (const auto& c : ck.contacts)
       os << c.a << ' ' << c.b << ' ' << c.h[0] << ' ' << c.h[1] << ' ' << c.h[2] << '\n';
+    if (ck.continuation)
+      detail::write_continuation(os, *ck.continuation);
+    os << "end\n";
     if (!os)
       throw std::runtime_error("error writing checkpoint '" + tmp + "'");
   }
@@ -119,8 +236,9 @@ void write_checkpoint(const std::string& path, const checkpoint<T>& ck) {
 template <scalar T>
 void write_checkpoint(const std::string& path, const particles<T>& p, const triclinic_cell<T>& c,
                       T time, std::uint64_t step) {
-  write_checkpoint(path,
-                   checkpoint<T>{p, c, time, step, std::nullopt, {}, std::nullopt, std::nullopt});
+  write_checkpoint(
+      path,
+      checkpoint<T>{p, c, time, step, std::nullopt, {}, std::nullopt, std::nullopt, std::nullopt});
 }
 
 template <scalar T>
@@ -164,18 +282,20 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     std::istringstream ss(line);
     std::string magic;
     int version = 0;
-    if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version < 1 || version > 3 ||
+    if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version < 1 || version > 4 ||
         !complete(ss))
-      fail("not a gdem checkpoint of version 1 to 3");
+      fail("not a gdem checkpoint of version 1 to 4");
     ck_version = version;
   }
   next("time line");
   {
     std::istringstream ss(line);
     std::string a, b;
-    if (!(ss >> a >> ck.time >> b >> ck.step) || a != "time" || b != "step" ||
-        !std::isfinite(ck.time) || !complete(ss))
-      fail("expected 'time <t> step <n>'");
+    std::size_t step = 0;
+    if (!(ss >> a >> ck.time >> b) || a != "time" || b != "step" || !std::isfinite(ck.time) ||
+        !count(ss, step, std::numeric_limits<std::uint64_t>::max()) || !complete(ss))
+      fail("expected 'time <t> step <n>' with n a count of digits");
+    ck.step = step;
   }
   // "<keyword> m00 m01 m02 m11 m12 m22" (an upper-triangular matrix) and nothing else.
   auto upper = [&](const char* keyword, mat3<T>& m) {
@@ -194,8 +314,13 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     const std::uint64_t big = std::numeric_limits<std::uint64_t>::max() / 2;
     if (!(ss >> a >> ph.name) || a != "phase" ||
         (ph.name != "preparation" && ph.name != "production") || !count(ss, steps, big) ||
-        !count(ss, target, big) || !complete(ss) || steps > ck.step)
+        !count(ss, target, big) || steps > ck.step)
       fail("expected 'phase <preparation|production> <steps> <target>' with steps <= step");
+    if (ck_version >= 4 && !complete(ss) &&
+        (!(ss >> ph.time_offset) || !std::isfinite(ph.time_offset)))
+      fail("expected a finite time offset after the phase's target");
+    if (!complete(ss))
+      fail("expected nothing after the phase line's fields");
     ph.steps = steps;
     ph.target = target;
     ck.phase = ph;
@@ -266,16 +391,32 @@ checkpoint<T> read_checkpoint(const std::string& path) {
   }
   if (ck_version < 2)
     return ck;
-  bool contacts_seen = false;
-  while (std::getline(in, line)) { // the optional contacts section, then nothing
+  bool contacts_seen = false, ended = false;
+  while (std::getline(in, line)) { // contacts, then (version 4) the continuation and "end"
     ++lineno;
     if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
       continue;
     std::istringstream ss(line);
     std::string a;
     std::size_t k = 0;
-    if (contacts_seen || !(ss >> a) || a != "contacts")
-      fail("expected 'contacts <K>' or the end of the file");
+    if (ended)
+      fail("nothing may follow 'end'");
+    ss >> a;
+    const bool v4 = ck_version >= 4 && contacts_seen;
+    if (v4 && a == "continuation" && !ck.continuation) {
+      if (!count(ss, k, 4096) || !complete(ss))
+        fail("expected 'continuation <M>'");
+      ck.continuation = detail::read_continuation<T>(k, path, line, lineno, next, fail);
+      continue;
+    }
+    if (v4 && a == "end" && complete(ss)) {
+      ended = true;
+      continue;
+    }
+    if (contacts_seen || a != "contacts")
+      fail(v4                ? "expected 'continuation <M>' or 'end'"
+           : ck_version >= 4 ? "expected 'contacts <K>'"
+                             : "expected 'contacts <K>' or the end of the file");
     contacts_seen = true;
     const std::uint64_t pairs = std::uint64_t(n) * (n - 1) / 2;
     if (!count(ss, k, pairs) || !complete(ss))
@@ -314,50 +455,64 @@ checkpoint<T> read_checkpoint(const std::string& path) {
   if (ck_version >= 3 && !contacts_seen)
     throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
                                             ": unexpected end of file, expected 'contacts <K>'");
+  if (ck_version >= 4 && !ended)
+    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
+                                            ": unexpected end of file, expected 'end'");
   return ck;
 }
 
 /// The checkpoint of a simulation's current state: particles, cell, the cell momentum of a
-/// stress-controlled ensemble and the active tangential springs.
+/// stress-controlled ensemble, the active tangential springs (vector histories) and the exact
+/// continuation state.
 template <class Sim>
 checkpoint<typename Sim::scalar_type>
 make_checkpoint(const Sim& sim, typename Sim::scalar_type time, std::uint64_t step) {
   using T = typename Sim::scalar_type;
   using H = typename Sim::law_type::history_type;
-  checkpoint<T> ck{sim.state(),  sim.cell(), time,         step,
-                   std::nullopt, {},         std::nullopt, std::nullopt};
-  if constexpr (requires { sim.ensemble().cell_momentum(); })
+  checkpoint<T> ck{sim.state(), sim.cell(),   time,         step,        std::nullopt,
+                   {},          std::nullopt, std::nullopt, std::nullopt};
+  if constexpr (has_cell_momentum<typename Sim::ensemble_type>)
     ck.cell_momentum = mat3<T>(sim.ensemble().cell_momentum());
   if constexpr (std::same_as<H, vec3<T>>)
     ck.contacts = sim.contact_histories();
-  else
-    static_assert(!Sim::law_type::has_history,
-                  "checkpoints store vector histories only (the tangential spring)");
+  ck.continuation.emplace();
+  sim.save_continuation(*ck.continuation);
   return ck;
 }
 
 /// What resume() restored.
 struct resumed {
+  bool exact = false;         ///< the continuation block: bitwise the saved run's next steps
   bool cell_momentum = false; ///< the ensemble took the checkpoint's cell momentum
   std::size_t contacts = 0;   ///< pairs holding a spring afterwards
 };
 
-/// Give `sim`, built from ck.p and ck.cell, the checkpoint's cell momentum (when both the
-/// ensemble and the file have one) and springs (when the law keeps them), and recompute its
-/// forces without advancing the springs (simulation::set_contact_histories).
+/// Continue `sim`, built from ck.p and ck.cell. With a continuation block: exactly
+/// (simulation::load_continuation; parameter_error naming the file, line and key when it is
+/// another run's). Without (versions 1 to 3): the checkpoint's cell momentum (when both the
+/// ensemble and the file have one) and springs (vector histories), and forces recomputed
+/// without advancing the springs (simulation::set_contact_histories: approximate).
 template <class Sim>
 resumed resume(Sim& sim, const checkpoint<typename Sim::scalar_type>& ck) {
   using T = typename Sim::scalar_type;
+  using H = typename Sim::law_type::history_type;
   resumed r;
-  if constexpr (requires(const mat3<T>& g) { sim.ensemble().set_cell_momentum(g); }) {
+  if (ck.continuation) {
+    sim.load_continuation(ck.p, ck.cell, *ck.continuation);
+    r.exact = true;
+    r.cell_momentum = has_cell_momentum<typename Sim::ensemble_type>;
+    r.contacts = sim.history().active_count();
+    return r;
+  }
+  if constexpr (has_cell_momentum<typename Sim::ensemble_type>) {
     if (ck.cell_momentum) {
       sim.ensemble().set_cell_momentum(*ck.cell_momentum);
       r.cell_momentum = true;
     }
   }
-  if constexpr (Sim::law_type::has_history)
+  if constexpr (std::same_as<H, vec3<T>>)
     r.contacts = sim.set_contact_histories(ck.contacts);
-  else // no springs, but the forces' damping terms see the cell momentum's L
+  else // no springs to give, but the forces' damping terms see the cell momentum's L
     sim.set_contact_histories({});
   return r;
 }

@@ -14,12 +14,13 @@
 // need not be listed.
 //
 // Optional capabilities, each a named concept below: motion_bounded (note_motion), threaded_build
-// (set_threads), slot_tracking (previous_slots).
+// (set_threads), slot_tracking (previous_slots), restartable (save_state, load_state).
 #pragma once
 
 #include "gdem/core/cell.hpp"
 #include "gdem/core/pair_list.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/core/state_record.hpp"
 
 #include <concepts>
 #include <cstdint>
@@ -60,6 +61,19 @@ concept threaded_build = neighbour_strategy<S> && requires(S s, unsigned t) {
 template <class S>
 concept slot_tracking = neighbour_strategy<S> && requires(const S s) {
   { s.previous_slots() } -> std::same_as<const std::vector<std::uint32_t>*>;
+};
+
+/// A strategy whose state (its list, the positions and cell of its last build, its counters) a
+/// checkpoint keeps exactly: save_state(rec) adds its tables, load_state(rec, N) restores them
+/// (throwing the record's parameter_error for a missing or misshapen table), so that the next
+/// update decides and lists as the uninterrupted run's would. A strategy without it is rebuilt
+/// on a restart (the trajectory then leaves the uninterrupted one).
+template <class S>
+concept restartable = neighbour_strategy<S> &&
+    requires(const S cs, S s, state_record<typename S::scalar_type>& out,
+             const state_record<typename S::scalar_type>& in, std::size_t n) {
+  cs.save_state(out);
+  s.load_state(in, n);
 };
 
 } // namespace gdem

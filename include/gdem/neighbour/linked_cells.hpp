@@ -151,6 +151,13 @@ public:
     return true;
   }
   [[nodiscard]] std::size_t rebuild_count() const noexcept { return rebuilds_; }
+  /// Optional (see neighbour/concepts.hpp): the build count (the list is rebuilt every step).
+  void save_state(state_record<T>& rec) const {
+    rec.put_ints("linked_cells.builds", 1, {rebuilds_});
+  }
+  void load_state(const state_record<T>& rec, std::size_t /*n*/) {
+    rebuilds_ = static_cast<std::size_t>(rec.count("linked_cells.builds"));
+  }
   [[nodiscard]] T skin() const noexcept { return T(0); }
 
 private:

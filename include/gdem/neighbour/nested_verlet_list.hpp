@@ -119,6 +119,47 @@ public:
   /// The outer list (every pair within r_c + skin at its build).
   [[nodiscard]] const pair_vector& outer_pairs() const noexcept { return outer_; }
 
+  /// Optional (see neighbour/concepts.hpp): both lists and both build references, exactly.
+  void save_state(state_record<T>& rec) const {
+    rec.put_ints("nested.builds", 1, {rebuilds_, inner_rebuilds_, built_ ? 1u : 0u});
+    std::vector<std::uint64_t> outer(2 * outer_.size());
+    for (std::size_t k = 0; k < outer_.size(); ++k) {
+      outer[2 * k] = outer_[k].i;
+      outer[2 * k + 1] = outer_[k].j;
+    }
+    rec.put_ints("nested.outer_pairs", 2, std::move(outer));
+    rec.put_ints("nested.inner_index", 1,
+                 std::vector<std::uint64_t>(inner_idx_.begin(), inner_idx_.end()));
+    outer_ref_.save(rec, "nested.outer_reference");
+    inner_ref_.save(rec, "nested.inner_reference");
+  }
+  void load_state(const state_record<T>& rec, std::size_t n) {
+    const auto& b = rec.ints("nested.builds", 1, 3);
+    rebuilds_ = static_cast<std::size_t>(b[0]);
+    inner_rebuilds_ = static_cast<std::size_t>(b[1]);
+    built_ = b[2] != 0;
+    noted_ = slots_valid_ = false;
+    const auto& outer = rec.ints("nested.outer_pairs", 2);
+    outer_.resize(outer.size() / 2);
+    for (std::size_t k = 0; k < outer_.size(); ++k) {
+      if (outer[2 * k] >= n || outer[2 * k + 1] >= n)
+        rec.fail("nested.outer_pairs", "a slot above N - 1 = " + std::to_string(n - 1));
+      outer_[k] = {static_cast<std::uint32_t>(outer[2 * k]),
+                   static_cast<std::uint32_t>(outer[2 * k + 1])};
+    }
+    if (!detail::group_by_first(outer_, n, scratch_, start_, fill_))
+      rec.fail("nested.outer_pairs", "not grouped by first slot");
+    const auto& inner = rec.ints("nested.inner_index", 1);
+    inner_idx_.resize(inner.size());
+    for (std::size_t k = 0; k < inner.size(); ++k) {
+      if (inner[k] >= outer_.size() || (k > 0 && inner[k] <= inner[k - 1]))
+        rec.fail("nested.inner_index", "not increasing indices into the outer list");
+      inner_idx_[k] = static_cast<std::uint32_t>(inner[k]);
+    }
+    outer_ref_.load(rec, "nested.outer_reference", n);
+    inner_ref_.load(rec, "nested.inner_reference", n);
+  }
+
 private:
   /// The inner list: the outer pairs within reach, in outer order (their outer indices in
   /// inner_idx_). With threads, each filters a contiguous part of the outer list and the parts are
@@ -179,6 +220,6 @@ private:
 
 static_assert(motion_bounded<nested_verlet_list<double>> &&
               threaded_build<nested_verlet_list<double>> &&
-              slot_tracking<nested_verlet_list<double>>);
+              slot_tracking<nested_verlet_list<double>> && restartable<nested_verlet_list<double>>);
 
 } // namespace gdem

@@ -10,6 +10,7 @@
 #pragma once
 
 #include "gdem/core/linalg.hpp"
+#include "gdem/core/state_record.hpp"
 #include "gdem/neighbour/linked_cells.hpp"
 
 #include <limits>
@@ -79,6 +80,35 @@ public:
   /// Displacement passes run by exceeded() (the declared motion spared the other calls).
   [[nodiscard]] std::size_t measured_count() const noexcept { return measured_; }
 
+  /// The reference as tables `<key>.positions` and `<key>.cell` (exact continuation state).
+  void save(state_record<T>& rec, const std::string& key) const {
+    std::vector<T> pos(3 * s_.size());
+    for (std::size_t i = 0; i < s_.size(); ++i)
+      for (int k = 0; k < 3; ++k)
+        pos[3 * i + static_cast<std::size_t>(k)] = s_[i][k];
+    rec.put(key + ".positions", 3, std::move(pos));
+    rec.put_mat(key + ".cell", h_);
+    rec.put_scalars(key + ".drift", {drift_});
+    rec.put_ints(key + ".measured", 1, {measured_});
+  }
+  void load(const state_record<T>& rec, const std::string& key, std::size_t n) {
+    const std::vector<T>& pos = rec.reals(key + ".positions", 3);
+    if (pos.size() != 3 * n && !pos.empty())
+      rec.fail(key + ".positions", "expected 0 or " + std::to_string(n) + " rows");
+    s_.resize(pos.size() / 3);
+    for (std::size_t i = 0; i < s_.size(); ++i)
+      s_[i] = vec3<T>(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
+    const mat3<T> h = rec.mat(key + ".cell");
+    if (!s_.empty()) { // a recorded cell: the inverse exactly as the cell derives it
+      const triclinic_cell<T> c(h);
+      h_ = c.h();
+      h_inv_ = c.h_inv();
+      h_norm_ = spectral_norm<T>(h_);
+    }
+    drift_ = rec.reals(key + ".drift", 1, 1)[0];
+    measured_ = static_cast<std::size_t>(rec.count(key + ".measured"));
+  }
+
 private:
   typename particles<T>::vec_array s_;
   mat3<T> h_ = mat3<T>::Identity(), h_inv_ = mat3<T>::Identity();
@@ -137,6 +167,19 @@ public:
   }
   [[nodiscard]] T skin() const noexcept { return skin_; }
 
+  /// Optional (see neighbour/concepts.hpp): the list and its build reference, exactly.
+  void save_state(state_record<T>& rec) const {
+    rec.put_ints("verlet.builds", 1, {rebuilds_, built_ ? 1u : 0u});
+    reference_.save(rec, "verlet.reference");
+  }
+  void load_state(const state_record<T>& rec, std::size_t n) {
+    const auto& b = rec.ints("verlet.builds", 1, 2);
+    rebuilds_ = static_cast<std::size_t>(b[0]);
+    built_ = b[1] != 0;
+    noted_ = false;
+    reference_.load(rec, "verlet.reference", n);
+  }
+
 private:
   T skin_;
   bool built_ = false, noted_ = false;
@@ -147,6 +190,6 @@ private:
 };
 
 static_assert(motion_bounded<verlet_list<double>> && threaded_build<verlet_list<double>> &&
-              !slot_tracking<verlet_list<double>>);
+              !slot_tracking<verlet_list<double>> && restartable<verlet_list<double>>);
 
 } // namespace gdem

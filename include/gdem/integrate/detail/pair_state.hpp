@@ -6,7 +6,8 @@
 // `update` talks to the neighbour strategy (note_motion, update, previous_slots) and carries the
 // histories and flags to a new list together: by slot when the strategy can say where each pair
 // was, by particle id otherwise. `renumber` serves a reordering of the particles, `give` a
-// restart. It knows nothing about threads.
+// restart from histories by id, `save`/`load` an exact restart (the list in its order). It knows
+// nothing about threads.
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -14,15 +15,34 @@
 #include "gdem/core/cell.hpp"
 #include "gdem/core/pair_list.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/core/state_record.hpp"
 #include "gdem/detail/timing.hpp"
 #include "gdem/neighbour/concepts.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <vector>
 
 namespace gdem::detail {
+
+/// Reals per contact history in a checkpoint: none for an empty type, the coefficients of an
+/// Eigen vector, else the type must be a plain struct of T (its fields in declaration order).
+template <class H, class T>
+constexpr std::size_t history_components() {
+  if constexpr (std::is_empty_v<H>)
+    return 0;
+  else if constexpr (requires { H::SizeAtCompileTime; })
+    return static_cast<std::size_t>(H::SizeAtCompileTime);
+  else {
+    static_assert(std::is_trivially_copyable_v<H> && std::is_standard_layout_v<H> &&
+                      sizeof(H) % sizeof(T) == 0,
+                  "a contact history is checkpointed as a plain struct of the law's scalar type");
+    return sizeof(H) / sizeof(T);
+  }
+}
 
 template <contact_law Law>
 class pair_state {
@@ -126,6 +146,59 @@ public:
                                                 int{h[k][2] != T(0)});
       touched_valid_ = true;
     }
+  }
+
+  /// The list in its order with its histories, touched flags and rows (exact continuation).
+  void save(state_record<T>& rec) const {
+    constexpr std::size_t hc = history_components<history_type, T>();
+    std::vector<std::uint64_t> list(2 * pairs_.size());
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+      list[2 * k] = pairs_[k].i;
+      list[2 * k + 1] = pairs_[k].j;
+    }
+    rec.put_ints("pairs.list", 2, std::move(list));
+    if constexpr (hc > 0) {
+      const auto& h = history_.values();
+      std::vector<T> v(hc * h.size());
+      for (std::size_t k = 0; k < h.size(); ++k)
+        std::memcpy(&v[hc * k], static_cast<const void*>(&h[k]), sizeof(T) * hc);
+      rec.put("pairs.history", hc, std::move(v));
+    }
+    rec.put_ints("pairs.touched", 1, std::vector<std::uint64_t>(touched_.begin(), touched_.end()));
+    rec.put_ints("pairs.rows", 1, std::vector<std::uint64_t>(row_.begin(), row_.end()));
+    rec.put_ints(
+        "pairs.flags", 1,
+        {touched_valid_ ? 1u : 0u, list_in_strategy_order_ ? 1u : 0u, rows_ordered_ ? 1u : 0u});
+  }
+  void load(const state_record<T>& rec, std::size_t n) {
+    constexpr std::size_t hc = history_components<history_type, T>();
+    const auto& list = rec.ints("pairs.list", 2);
+    const std::size_t m = list.size() / 2;
+    pairs_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      if (list[2 * k] >= n || list[2 * k + 1] >= n || list[2 * k] == list[2 * k + 1])
+        rec.fail("pairs.list", "slots must be distinct and below N = " + std::to_string(n));
+      pairs_[k] = {static_cast<std::uint32_t>(list[2 * k]),
+                   static_cast<std::uint32_t>(list[2 * k + 1])};
+    }
+    history_.values().assign(m, contact_history<Law>::zero());
+    if constexpr (hc > 0) {
+      const auto& v = rec.reals("pairs.history", hc, m);
+      for (std::size_t k = 0; k < m; ++k)
+        std::memcpy(static_cast<void*>(&history_.values()[k]), &v[hc * k], sizeof(T) * hc);
+    }
+    const auto& touched = rec.ints("pairs.touched", 1);
+    touched_.assign(touched.begin(), touched.end());
+    const auto& rows = rec.ints("pairs.rows", 1, n + 1);
+    row_.assign(rows.begin(), rows.end());
+    for (std::size_t i = 0; i < n; ++i)
+      if (row_[i] > row_[i + 1] || row_[n] != m)
+        rec.fail("pairs.rows", "not the row starts of the list");
+    const auto& flags = rec.ints("pairs.flags", 1, 3);
+    touched_valid_ = flags[0] != 0 && touched_.size() == m;
+    list_in_strategy_order_ = flags[1] != 0;
+    rows_ordered_ = flags[2] != 0;
+    histories_given_ = false;
   }
 
 private:

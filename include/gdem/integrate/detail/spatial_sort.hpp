@@ -8,6 +8,7 @@
 
 #include "gdem/core/cell.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/core/state_record.hpp"
 #include "gdem/core/types.hpp"
 
 #include <algorithm>
@@ -68,11 +69,42 @@ public:
     return &order_;
   }
 
+  /// Reorder the particles (new slot k holds old particle order[k]) and renumber the pair list
+  /// (pair_state::renumber); parameter_error("reorder.order") unless `order` is a permutation.
+  template <scalar T, class Pairs>
+  void apply(const std::vector<std::size_t>& order, particles<T>& p, Pairs& pairs) {
+    const std::size_t n = p.size();
+    detail::require(order.size() == n, "reorder.order", "must be a permutation of the slots");
+    std::vector<std::uint32_t>& slot = slot_; // scratch: a sort allocates nothing
+    slot.assign(n, static_cast<std::uint32_t>(n));
+    for (std::size_t k = 0; k < n; ++k) {
+      detail::require(order[k] < n && slot[order[k]] == n, "reorder.order",
+                      "must be a permutation of the slots");
+      slot[order[k]] = static_cast<std::uint32_t>(k);
+    }
+    p.permute(order, seen_);
+    pairs.renumber(slot);
+  }
+
+  /// The counters (exact continuation).
+  template <scalar T>
+  void save(state_record<T>& rec) const {
+    rec.put_ints("sort.counters", 1, {builds_since_sort_, builds_seen_});
+  }
+  template <scalar T>
+  void load(const state_record<T>& rec) {
+    const auto& c = rec.ints("sort.counters", 1, 2);
+    builds_since_sort_ = static_cast<std::size_t>(c[0]);
+    builds_seen_ = static_cast<std::size_t>(c[1]);
+  }
+
 private:
   std::size_t builds_since_sort_ = 0;
   std::size_t builds_seen_ = std::size_t(-1); ///< the strategy's rebuild_count() at the last update
   std::vector<std::uint32_t> key_, start_;
   std::vector<std::size_t> order_;
+  std::vector<std::uint32_t> slot_; ///< scratch of apply
+  std::vector<std::uint8_t> seen_;
 };
 
 } // namespace gdem::detail
