@@ -47,9 +47,12 @@ if(GDEM_BUILD_EXAMPLES)
                                      $<TARGET_FILE:gdem-run>)
   add_test(NAME driver_cli_initial_state
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/cli_initial_state.sh $<TARGET_FILE:gdem-run>)
+  add_test(NAME driver_cli_restart
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/driver/driver_cli_restart.sh $<TARGET_FILE:gdem-run>)
   set_tests_properties(driver_cli_errors driver_cli_run driver_cli_signals driver_cli_dump
                        driver_cli_initial_state
                        PROPERTIES TIMEOUT 300)
+  set_tests_properties(driver_cli_restart PROPERTIES TIMEOUT 1200)
 endif()
 
 # gdem-study: run, resume, failures and emit on examples/studies/smoke.ini; figures from a fixed

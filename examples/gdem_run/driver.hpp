@@ -217,7 +217,11 @@ struct run_context {
   // Last good state (particles, cell, cell momentum, springs), refreshed at every sample.
   gdem::io::checkpoint<T> good;
   std::uint64_t last_checkpoint = 0; ///< global step of the last state_checkpoint.txt
-  gdem::io::line_file dump;          ///< dump.lammpstrj (run.dump_every > 0)
+  bool exact_resume = false;         ///< resumed from a continuation block (bitwise)
+  /// The stress preparation's jammed test: its last samples (kept by checkpoints).
+  std::deque<sample> jam_window;
+  std::size_t jam_window_size = 0; ///< 0: no jammed test running
+  gdem::io::line_file dump;        ///< dump.lammpstrj (run.dump_every > 0)
 
   run_context(const config& c, const setup& s, gdem::io::json& m)
       : cfg(c), su(s), meta(m), prog(c.progress) {}
@@ -272,7 +276,12 @@ struct run_context {
 
   [[nodiscard]] gdem::io::checkpoint<T> capture_state(const auto& sim) const {
     auto ck = gdem::io::make_checkpoint(sim, time_offset + sim.time(), global_step);
-    ck.phase = typename gdem::io::checkpoint<T>::run_phase{phase, phase_steps, phase_target};
+    ck.phase =
+        typename gdem::io::checkpoint<T>::run_phase{phase, phase_steps, phase_target, time_offset};
+    std::vector<T> w; // the jammed test's window: p, phi, e_kin per sample
+    for (const sample& x : jam_window)
+      w.insert(w.end(), {x.p, x.phi, x.e_kin});
+    ck.continuation->put("driver.jammed_window", 3, std::move(w));
     if (phase == "production")
       ck.deformation = gdem::mat3<T>(sim.cell().deformation_gradient() * f_offset);
     return ck;
@@ -399,15 +408,28 @@ struct run_context {
     const gdem::io::resumed r = gdem::io::resume(sim, ck);
     global_step = ck.step;
     last_checkpoint = ck.step;
-    time_offset = ck.time;
+    exact_resume = r.exact;
+    // Exact: the simulation keeps its own time, the offset is the file's; else time restarts.
+    time_offset = r.exact && ck.phase ? ck.phase->time_offset : ck.time;
+    if (r.exact && ck.continuation->has("driver.jammed_window")) {
+      const std::vector<T>& w = ck.continuation->reals("driver.jammed_window", 3);
+      for (std::size_t k = 0; k + 2 < w.size(); k += 3) {
+        sample x;
+        x.p = w[k];
+        x.phi = w[k + 1];
+        x.e_kin = w[k + 2];
+        jam_window.push_back(x);
+      }
+    }
     phase = ck.phase ? ck.phase->name : "production";
     phase_steps = ck.phase ? ck.phase->steps : 0;
     phase_target = ck.phase ? ck.phase->target : 0;
-    if (ck.deformation)
+    if (ck.deformation && !r.exact) // exact: F continues from the cell's own reference
       f_offset = *ck.deformation;
     auto& m = meta["restart_result"];
     m["file"] = cfg.restart;
     m["in_place"] = in_place;
+    m["exact"] = r.exact;
     m["step"] = ck.step;
     m["time"] = ck.time;
     m["phase"] = phase;
@@ -436,6 +458,11 @@ struct run_context {
                         std::to_string(global_step));
     if (runaway_checks)
       check_runaway(s); // before remember(): the last good state stays the previous sample
+    if (phase_id == 0 && jam_window_size > 0) { // before remember(): checkpoints keep it
+      jam_window.push_back(s);
+      if (jam_window.size() > jam_window_size)
+        jam_window.pop_front();
+    }
     remember(sim);
     return s;
   }
@@ -511,7 +538,8 @@ void produce(Sim& sim, run_context& ctx, bool stress_controlled, bool resumed = 
     throw gdem::parameter_error("run.steps", "the checkpoint has " + std::to_string(k0) +
                                                  " production steps already; run.steps counts "
                                                  "them (pass a larger total)");
-  sim.reset_deformation_reference();
+  if (!(resumed && ctx.exact_resume))
+    sim.reset_deformation_reference();
   if (k0 == 0 || !resumed)
     ctx.check_overlap(sim);
   ctx.prog.begin("shear", c.steps);
@@ -575,8 +603,9 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
   if (in_preparation) {
     ctx.phase = "preparation";
     ctx.prog.begin("compress", c.preparation_max_steps);
-    std::deque<sample> prep; // the jammed test's window (restarted by a resume)
     const std::size_t window = std::max<std::size_t>(20, 4000 / c.sample_every);
+    ctx.jam_window_size = window; // record() keeps the window (an exact resume restores it)
+    const std::deque<sample>& prep = ctx.jam_window;
     bool done = false;
     std::uint64_t k = ctx.phase_steps;
     while (k < c.preparation_max_steps && !done) {
@@ -584,9 +613,7 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
       ++ctx.global_step;
       ctx.phase_steps = ++k;
       if (k % c.sample_every == 0) {
-        prep.push_back(ctx.record(sim, 0));
-        if (prep.size() > window)
-          prep.pop_front();
+        ctx.record(sim, 0);
         done = jammed(prep, window, c.pressure, c.density, sim.state().size(), ctx.su.mean_mass);
         ctx.prog.update(k, prep.back().phi, prep.back().inertial, prep.back().mu1, done);
       }
@@ -594,6 +621,8 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
       ctx.poll(sim);
     }
     ctx.prog.end();
+    ctx.jam_window_size = 0;
+    ctx.jam_window.clear();
     ctx.meta["preparation_result"]["steps"] = k;
     ctx.meta["preparation_result"]["jammed"] = done;
     ctx.meta["preparation_result"]["phi"] = sim.solid_volume_fraction();

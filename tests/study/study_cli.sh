@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # gdem-study on examples/studies/smoke.ini: a second run does nothing; a run killed mid-way and
-# rerun finishes every point once (the resumed one from its checkpoint; the others byte for byte); a bad point fails alone; a changed
-# config of a finished point is refused; the emitted SLURM and GNU parallel files list the points.
+# rerun finishes every point once, the resumed one from its checkpoint, and writes the same
+# study.csv byte for byte; a bad point fails alone; a changed config of a finished point is
+# refused; the emitted SLURM and GNU parallel files list the points.
 #   study_cli.sh GDEM_STUDY GDEM_RUN GDEM_CALIBRATE SOURCE_DIR
 set -euo pipefail
 study=$1
@@ -51,12 +52,9 @@ grep -q "interrupted; rerun" "$work/b.err" || fail "no resume hint after SIGTERM
 "$study" run "$smoke" --out "$work/b" --jobs 1 >/dev/null 2>"$work/b2.err" || fail "resumed run exit $?"
 grep -q "1 finished, 2 to run" "$work/b2.err" || { cat "$work/b2.err"; fail "resume did not skip the first point"; }
 [ "$(grep -c '^\$ ' "$work/b/points/tau0.4/gdem-run.log")" = 1 ] || fail "the finished point ran twice"
-# gdem-run's restarts continue the run but are not bitwise (forces and lists are rebuilt at the
-# restart), so the resumed point's numbers may differ; every other row must be the same bytes.
-[ "$(sed -n '1p;2p;4p' "$work/ref.csv")" = "$(sed -n '1p;2p;4p' "$work/b/study.csv")" ] ||
-  fail "the resumed study.csv differs from the uninterrupted one outside the resumed point"
-[ "$(cut -d, -f1-9 "$work/ref.csv" | sed -n 3p)" = "$(cut -d, -f1-9 "$work/b/study.csv" | sed -n 3p)" ] ||
-  fail "the resumed point's row is not the uninterrupted one's point, status and steps"
+# gdem-run's restarts are exact: the whole study.csv, the resumed point included, is the same bytes.
+cmp "$work/ref.csv" "$work/b/study.csv" ||
+  fail "the resumed study.csv differs from the uninterrupted one"
 grep -q -- '--run.restart' "$work/b/points/tau0.5/gdem-run.log" ||
   fail "the interrupted point was not resumed from its checkpoint"
 awk -F, 'NR > 2 && ($1 < last || ($1 == last && $3 == phase)) { bad = 1 }

@@ -160,16 +160,21 @@ public:
   }
   /// Accumulated work of the applied shear stress (for the extended-energy balance).
   [[nodiscard]] T shear_work() const noexcept { return work_; }
-  /// The exact dynamic state (restartable_ensemble): P_g (column-major), then the shear work.
+  /// The exact dynamic state (restartable_ensemble): P_g (column-major), the shear work and
+  /// W_g (a default cell mass summed over particles in another order could differ in its last
+  /// bit).
   [[nodiscard]] std::vector<T> continuation_state() const {
     std::vector<T> v(pg_.data(), pg_.data() + 9);
     v.push_back(work_);
+    v.push_back(c_.cell_mass);
     return v;
   }
   void set_continuation_state(const std::vector<T>& v) {
-    detail::require(v.size() == 10, "ensemble.continuation", "expected P_g and the shear work");
+    detail::require(v.size() == 11 && v[10] > T(0), "ensemble.continuation",
+                    "expected P_g, the shear work and a cell mass > 0");
     std::copy(v.begin(), v.begin() + 9, pg_.data());
     work_ = v[9];
+    c_.cell_mass = v[10];
     update_l();
   }
 
