@@ -13,9 +13,7 @@
 #pragma once
 
 #include "config.hpp"
-#include "observe.hpp"
 #include "progress.hpp"
-#include "summary.hpp"
 
 #include <gdem/gdem.hpp>
 #include <gdem/io/checkpoint.hpp>
@@ -23,6 +21,8 @@
 #include <gdem/io/json.hpp>
 #include <gdem/io/lammps_data.hpp>
 #include <gdem/io/lammps_dump.hpp>
+#include <gdem/run/summary.hpp>
+#include <gdem/run/thermo.hpp>
 
 #include <csignal>
 #include <deque>
@@ -39,6 +39,7 @@ namespace gdem_run {
 
 namespace fs = std::filesystem;
 using T = double;
+using sample = gdem::run::thermo_sample;
 
 /// Raised for a run that cannot go on; the driver writes the last good state.
 struct run_failure : std::runtime_error {
@@ -205,7 +206,7 @@ struct run_context {
   const setup& su;
   gdem::io::json& meta;
   progress prog;
-  gdem::io::line_file thermo;
+  gdem::run::thermo_writer thermo;
   bool opened = false;   ///< outputs created: an error from here on is recorded in run.json
   bool in_place = false; ///< resuming the run in run.output
   std::uint64_t global_step = 0;
@@ -217,7 +218,7 @@ struct run_context {
   // Last good state (particles, cell, cell momentum, springs), refreshed at every sample.
   gdem::io::checkpoint<T> good;
   std::uint64_t last_checkpoint = 0; ///< global step of the last state_checkpoint.txt
-  gdem::io::line_file dump;          ///< dump.lammpstrj (run.dump_every > 0)
+  gdem::io::dump_writer dump;        ///< dump.lammpstrj (run.dump_every > 0)
 
   run_context(const config& c, const setup& s, gdem::io::json& m)
       : cfg(c), su(s), meta(m), prog(c.progress) {}
@@ -251,13 +252,12 @@ struct run_context {
     if (in_place) {
       const std::uint64_t upto = su.restart->step;
       gdem::io::keep_lines(th, [&](const std::string& line, std::size_t k) {
-        return k == 0 ? line + "\n" == thermo_header()
+        return k == 0 ? line + "\n" == gdem::run::thermo_header()
                       : std::strtoull(line.c_str(), nullptr, 10) <= upto;
       });
-      thermo.open(th, false);
+      thermo.append(th);
     } else {
-      thermo.open(th, true);
-      thermo.write(thermo_header());
+      thermo.create(th);
     }
     if (cfg.dump_every > 0) {
       const std::string du = out("dump.lammpstrj").string();
@@ -330,7 +330,7 @@ struct run_context {
   /// The dump frame now, and with run.dump_contacts the contact-network file of the same step.
   template <class Sim>
   void write_frame(const Sim& sim) {
-    dump.write(gdem::io::lammps_dump_frame(sim.state(), sim.cell(), global_step));
+    dump.write(sim, global_step);
     if (cfg.dump_contacts)
       gdem::io::write_atomically(
           out(("contacts." + std::to_string(global_step) + ".lammpstrj").c_str()).string(),
@@ -422,15 +422,15 @@ struct run_context {
 
   template <class Sim>
   sample record(const Sim& sim, int phase_id, bool runaway_checks = false) {
-    sample s = observe(sim, su.mean_diameter, cfg.density);
+    sample s = gdem::run::observe_thermo(sim, su.mean_diameter, cfg.density);
     if (phase_id == 1) {
-      observe_microstructure(sim, s);
+      gdem::run::observe_microstructure(sim, s);
       s.f = s.f * f_offset;
     }
     s.step = global_step;
     s.time += time_offset;
     s.phase = phase_id;
-    thermo.write(format_row(s));
+    thermo.write(s);
     if (!s.sigma.allFinite() || !std::isfinite(s.e_kin))
       throw run_failure("non-finite stress or kinetic energy at step " +
                         std::to_string(global_step));

@@ -102,33 +102,6 @@ void check_memory(const config& c) {
   }
 }
 
-/// The steady-state summary from thermo.csv's production rows (at most max_samples kept: beyond,
-/// every other row is dropped and the stride doubles).
-std::vector<sample> production_rows(const std::string& path, std::size_t max_samples = 1 << 17) {
-  std::ifstream in(path);
-  std::vector<sample> rows;
-  std::string line;
-  std::size_t stride = 1, seen = 0;
-  std::getline(in, line); // header
-  while (std::getline(in, line)) {
-    sample s;
-    if (!parse_row(line, s) || s.phase != 1)
-      continue;
-    if (seen++ % stride != 0)
-      continue;
-    rows.push_back(s);
-    if (rows.size() >= max_samples) {
-      std::size_t w = 0;
-      for (std::size_t r = 0; r < rows.size(); r += 2)
-        rows[w++] = rows[r];
-      rows.resize(w);
-      stride *= 2;
-      seen = 1; // the row just kept is at the new stride's origin
-    }
-  }
-  return rows;
-}
-
 } // namespace gdem_run
 
 int main(int argc, char** argv) {
@@ -215,12 +188,12 @@ int main(int argc, char** argv) {
     run_law(ctx);
     ctx.thermo.close();
     gdem::io::write_checkpoint(ctx.out("state_final.txt").string(), ctx.good);
-    summary_options so;
+    gdem::run::summary_options so;
     so.diameter = su.mean_diameter;
     so.density = cfg.density;
     with_entry<ensemble_table>(cfg.type, [&](auto e) { so.watch = decltype(e)::steady; });
     const gdem::io::json summary =
-        summarise(production_rows(ctx.out("thermo.csv").string()), meta["parameters"], so);
+        gdem::run::summarise_thermo(ctx.out("thermo.csv").string(), meta["parameters"], so);
     gdem::io::write_atomically(ctx.out("summary.json").string(), summary.dump());
     meta["status"] = "completed";
     ctx.write_meta();

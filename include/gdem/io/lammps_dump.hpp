@@ -25,6 +25,7 @@
 
 #include "gdem/core/cell.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/io/files.hpp"
 
 #include <algorithm>
 #include <cstdint>
@@ -106,5 +107,22 @@ std::string lammps_contact_frame(const std::vector<contact_force<T>>& contacts,
   }
   return out;
 }
+
+/// A dump file of whole frames (header comment).
+class dump_writer {
+public:
+  /// Open `path`, emptied first when `truncate`, else appended to.
+  void open(const std::string& path, bool truncate = true) { file_.open(path, truncate); }
+  /// The frame of `sim`'s particles and cell at `step`.
+  template <class Sim>
+  void write(const Sim& sim, std::uint64_t step) {
+    file_.write(lammps_dump_frame(sim.state(), sim.cell(), step));
+  }
+  void close() noexcept { file_.close(); }
+  [[nodiscard]] bool is_open() const noexcept { return file_.is_open(); }
+
+private:
+  line_file file_;
+};
 
 } // namespace gdem::io

@@ -1,28 +1,34 @@
-// gdem-run: one sample of the run's observables (docs/theory.md §5) and its thermo.csv row.
+// gdem/run/thermo.hpp — thermo.csv: one sample of a run's observables (docs/theory.md §5) per row.
+//
+// observe_thermo measures a sample of any simulation (stress, L, F, phi, contacts, energy);
+// observe_microstructure adds Z2, Na0, the rattlers and the fabric tensor. thermo_row formats a
+// sample as one row of the columns thermo_header names (%.10g numbers); parse_thermo_row and
+// read_production_rows read such rows back. gdem-run writes the same file.
 #pragma once
 
-#include <gdem/core/linalg.hpp>
-#include <gdem/core/types.hpp>
-#include <gdem/measure/fabric.hpp>
+#include "gdem/core/linalg.hpp"
+#include "gdem/core/types.hpp"
+#include "gdem/io/files.hpp"
+#include "gdem/measure/fabric.hpp"
 
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <ostream>
+#include <fstream>
 #include <string>
 #include <vector>
 
-namespace gdem_run {
+namespace gdem::run {
 
-struct sample {
+struct thermo_sample {
   std::uint64_t step = 0;
   double time = 0;
   int phase = 0; ///< 0 preparation, 1 production
   double phi = 0, p = 0;
-  gdem::mat3<double> sigma = gdem::mat3<double>::Zero();
-  gdem::mat3<double> l = gdem::mat3<double>::Zero();
-  gdem::mat3<double> f = gdem::mat3<double>::Identity();
+  mat3<double> sigma = mat3<double>::Zero();
+  mat3<double> l = mat3<double>::Zero();
+  mat3<double> f = mat3<double>::Identity();
   double gamma_dot = 0, inertial = 0, mu1 = 0;
   std::size_t contacts = 0; ///< force-bearing contacts (F_n > 0)
   std::size_t touching = 0; ///< overlapping pairs
@@ -32,19 +38,19 @@ struct sample {
   // Microstructure (production samples only; docs/theory.md §5).
   double z2 = 0, na0 = 0;
   std::size_t rattlers = 0;
-  gdem::mat3<double> fabric = gdem::mat3<double>::Zero();
+  mat3<double> fabric = mat3<double>::Zero();
 };
 
 /// Contacts, rattlers, Z2 and the fabric tensor from one pass over the pair list.
 template <class Sim>
-void observe_microstructure(const Sim& sim, sample& s) {
+void observe_microstructure(const Sim& sim, thermo_sample& s) {
   thread_local std::vector<typename Sim::contact_sample> raw;
-  thread_local std::vector<gdem::contact_record<double>> rec;
+  thread_local std::vector<contact_record<double>> rec;
   sim.sample_contacts(raw);
   rec.clear();
   for (const auto& c : raw)
     rec.push_back({c.i, c.j, c.normal, c.normal_force});
-  const auto m = gdem::measure_microstructure(rec, sim.state().size(), gdem::sym<double>(s.l));
+  const auto m = measure_microstructure(rec, sim.state().size(), sym<double>(s.l));
   s.z2 = m.counts.coordination_nonrattler;
   s.rattlers = m.counts.n_rattlers;
   s.na0 = m.fab.na0;
@@ -54,13 +60,13 @@ void observe_microstructure(const Sim& sim, sample& s) {
 /// gamma_dot = |D| = sqrt(D:D/2); tau = -sigma:D/(2 gamma_dot); I = gamma_dot a / sqrt(p/rho)
 /// (the paper's inertial number, half of the one built on dv_x/dy).
 template <class Sim>
-sample observe(const Sim& sim, double mean_diameter, double density) {
-  sample s;
+thermo_sample observe_thermo(const Sim& sim, double mean_diameter, double density) {
+  thermo_sample s;
   s.time = sim.time();
   s.sigma = sim.stress();
   s.p = s.sigma.trace() / 3.0;
   s.l = sim.ensemble().velocity_gradient();
-  const gdem::mat3<double> d = gdem::sym<double>(s.l);
+  const mat3<double> d = sym<double>(s.l);
   s.gamma_dot = std::sqrt(0.5 * (d.array() * d.array()).sum());
   const double tau = s.gamma_dot > 0 ? -(s.sigma.array() * d.array()).sum() / (2 * s.gamma_dot) : 0;
   s.mu1 = s.p > 0 ? tau / s.p : 0.0;
@@ -85,7 +91,7 @@ inline const char* thermo_header() {
 }
 
 /// One thermo.csv row, newline included (written to the file with one call, never cut).
-inline std::string format_row(const sample& s) {
+inline std::string thermo_row(const thermo_sample& s) {
   std::string os;
   char buf[64];
   auto num = [&](double x) {
@@ -116,8 +122,8 @@ inline std::string format_row(const sample& s) {
   return os;
 }
 
-/// The sample of a row written by format_row (false for a row that does not parse).
-inline bool parse_row(const std::string& line, sample& s) {
+/// The sample of a row written by thermo_row (false for a row that does not parse).
+inline bool parse_thermo_row(const std::string& line, thermo_sample& s) {
   std::vector<double> x;
   const char* c = line.c_str();
   while (*c != '\0' && *c != '\n') {
@@ -157,4 +163,51 @@ inline bool parse_row(const std::string& line, sample& s) {
   return true;
 }
 
-} // namespace gdem_run
+/// The production rows (phase 1) of a thermo.csv file; at most max_samples are kept (beyond,
+/// every other row is dropped and the stride doubles).
+inline std::vector<thermo_sample> read_production_rows(const std::string& path,
+                                                       std::size_t max_samples = 1 << 17) {
+  std::ifstream in(path);
+  std::vector<thermo_sample> rows;
+  std::string line;
+  std::size_t stride = 1, seen = 0;
+  std::getline(in, line); // header
+  while (std::getline(in, line)) {
+    thermo_sample s;
+    if (!parse_thermo_row(line, s) || s.phase != 1)
+      continue;
+    if (seen++ % stride != 0)
+      continue;
+    rows.push_back(s);
+    if (rows.size() >= max_samples) {
+      std::size_t w = 0;
+      for (std::size_t r = 0; r < rows.size(); r += 2)
+        rows[w++] = rows[r];
+      rows.resize(w);
+      stride *= 2;
+      seen = 1; // the row just kept is at the new stride's origin
+    }
+  }
+  return rows;
+}
+
+/// thermo.csv: the header, then whole rows, each reaching the file with one write (a killed
+/// program leaves the file ending at a row boundary; nothing is buffered).
+class thermo_writer {
+public:
+  /// Create (truncate) `path` and write the header.
+  void create(const std::string& path) {
+    file_.open(path, true);
+    file_.write(thermo_header());
+  }
+  /// Append to an existing file (its header and rows already there).
+  void append(const std::string& path) { file_.open(path, false); }
+  void write(const thermo_sample& s) { file_.write(thermo_row(s)); }
+  void close() noexcept { file_.close(); }
+  [[nodiscard]] bool is_open() const noexcept { return file_.is_open(); }
+
+private:
+  io::line_file file_;
+};
+
+} // namespace gdem::run

@@ -1,0 +1,150 @@
+// The run layer: observers, thermo.csv rows, summary.json and dump frames (gdem/run/, io/).
+#include "support/support.hpp"
+
+#include <gdem/ensemble/constant_volume.hpp>
+#include <gdem/io/lammps_dump.hpp>
+#include <gdem/run/observer.hpp>
+#include <gdem/run/summary.hpp>
+#include <gdem/run/thermo.hpp>
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+/// A sheared dense packing of 60 spheres (constant_volume, frictional Hooke law).
+auto sheared_packing() {
+  auto [p, cell] = gdem_test::dense_packing({.n = 60, .phi = 0.6, .seed = 3});
+  return gdem::simulation(std::move(p), cell, gdem_test::elastic_law<gdem::hooke<double>>(),
+                          gdem::constant_volume<double>(1e-3), gdem::all_pairs<double>{}, 0.01);
+}
+
+std::filesystem::path scratch(const char* name) {
+  const auto dir = std::filesystem::temp_directory_path() / "gdem_test_run_layer";
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+
+std::vector<std::string> lines_of(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);)
+    out.push_back(l);
+  return out;
+}
+
+} // namespace
+
+TEST_CASE("observers run at the multiples of their period, in order, with the state then") {
+  auto sim = sheared_packing();
+  std::vector<std::pair<char, std::uint64_t>> calls;
+  auto a = [&](const auto& s) { calls.emplace_back('a', s.step_count()); };
+  auto b = [&](const auto& s) { calls.emplace_back('b', s.step_count()); };
+  gdem::run::advance(sim, 12, gdem::run::every(3, a), gdem::run::every(4, b));
+  CHECK(sim.step_count() == 12);
+  const std::vector<std::pair<char, std::uint64_t>> expected{
+      {'a', 3}, {'b', 4}, {'a', 6}, {'b', 8}, {'a', 9}, {'a', 12}, {'b', 12}};
+  CHECK(calls == expected);
+  CHECK_THROWS_AS((void)gdem::run::every(0, a), gdem::parameter_error);
+}
+
+TEST_CASE("a thermo.csv row parses back to the sample that wrote it") {
+  auto sim = sheared_packing();
+  sim.run(20);
+  auto s = gdem::run::observe_thermo(sim, 1.0, gdem_test::density);
+  gdem::run::observe_microstructure(sim, s);
+  s.step = 20;
+  s.phase = 1;
+  const std::string row = gdem::run::thermo_row(s);
+  REQUIRE(row.back() == '\n');
+  const std::string header = gdem::run::thermo_header();
+  CHECK(std::count(row.begin(), row.end(), ',') == std::count(header.begin(), header.end(), ','));
+  gdem::run::thermo_sample back;
+  REQUIRE(gdem::run::parse_thermo_row(row, back));
+  CHECK(gdem::run::thermo_row(back) == row);
+  CHECK(back.contacts == sim.force_bearing_count());
+  CHECK(back.p == doctest::Approx(sim.stress().trace() / 3).epsilon(1e-9));
+  CHECK_FALSE(gdem::run::parse_thermo_row("1,2,3\n", back));
+}
+
+TEST_CASE("thermo_writer: header and whole rows; production rows read back, preparation not") {
+  auto sim = sheared_packing();
+  const auto path = scratch("thermo.csv");
+  gdem::run::thermo_writer w;
+  w.create(path.string());
+  for (int k = 0; k < 6; ++k) {
+    sim.run(5);
+    auto s = gdem::run::observe_thermo(sim, 1.0, gdem_test::density);
+    s.step = sim.step_count();
+    s.phase = k < 2 ? 0 : 1;
+    w.write(s);
+  }
+  w.close();
+  const auto lines = lines_of(path);
+  REQUIRE(lines.size() == 7);
+  CHECK(lines[0] + "\n" == gdem::run::thermo_header());
+  const auto rows = gdem::run::read_production_rows(path.string());
+  REQUIRE(rows.size() == 4);
+  CHECK(rows.front().step == 15);
+  CHECK(rows.back().step == 30);
+  // Beyond max_samples every other row is dropped.
+  const auto thinned = gdem::run::read_production_rows(path.string(), 3);
+  REQUIRE(thinned.size() == 2);
+  CHECK(thinned[0].step == 15);
+  CHECK(thinned[1].step == 25);
+}
+
+TEST_CASE("summarise: the steady window of a stationary constant_volume series, every key") {
+  std::vector<gdem::run::thermo_sample> all(4096);
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> noise;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    auto& s = all[i];
+    s.step = 10 * i;
+    s.time = 0.1 * double(i);
+    s.phase = 1;
+    s.phi = 0.6;
+    s.p = 1e-3 * (1 + 0.05 * noise(g));
+    s.sigma = s.p * gdem::mat3<double>::Identity(); // compression positive
+    s.sigma(0, 1) = s.sigma(1, 0) = -3e-4 * (1 + 0.05 * noise(g));
+    s.f(0, 1) = 2e-3 * s.time; // L_xy = 2 gamma_dot
+    s.z = s.z2 = 5;
+  }
+  gdem::run::summary_options o;
+  o.watch = gdem::fixed_volume_signals;
+  const auto j = gdem::run::summarise(all, gdem::io::json::make_object(), o);
+  const std::string text = j.dump();
+  for (const char* key :
+       {"\"parameters\"", "\"steady_state_found\": true", "\"steady_start_step\": 0",
+        "\"steady_state_watched\": [", "\"samples\": 4096", "\"flowing\": true", "\"mu1\"",
+        "\"stress_shear_ratio\"", "\"theta_c\"", "\"window\"", "\"plateau_found\""})
+    CHECK_MESSAGE(text.find(key) != std::string::npos, key);
+  CHECK(text.find("\"sigma_xy\"]") != std::string::npos);
+  o.watch = gdem::stress_controlled_signals;
+  CHECK(gdem::run::summarise(all, gdem::io::json::make_object(), o)
+            .dump()
+            .find("\"steady_state_found\": false") != std::string::npos);
+}
+
+TEST_CASE("dump_writer: whole frames of every particle") {
+  auto sim = sheared_packing();
+  const auto path = scratch("dump.lammpstrj");
+  gdem::io::dump_writer d;
+  d.open(path.string());
+  d.write(sim, 0);
+  sim.run(3);
+  d.write(sim, 3);
+  d.close();
+  const auto lines = lines_of(path);
+  REQUIRE(lines.size() == 2 * (9 + 60));
+  CHECK(lines[0] == "ITEM: TIMESTEP");
+  CHECK(lines[3] == "60");
+  CHECK(lines[69 + 1] == "3");
+}
