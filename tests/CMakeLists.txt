@@ -51,6 +51,11 @@ if(GDEM_BUILD_EXAMPLES)
   set_tests_properties(driver_cli_errors driver_cli_run driver_cli_signals driver_cli_dump
                        driver_cli_initial_state
                        PROPERTIES TIMEOUT 300)
+  # Example 06 writes gdem-run's three output files through the installed run layer.
+  add_test(NAME example_06_outputs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run/example06_outputs.sh
+                   $<TARGET_FILE:custom_contact_law> $<TARGET_FILE:gdem-run>)
+  set_tests_properties(example_06_outputs PROPERTIES TIMEOUT 300)
 endif()
 
 # gdem-study: run, resume, failures and emit on examples/studies/smoke.ini; figures from a fixed
