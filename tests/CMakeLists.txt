@@ -70,3 +70,21 @@ endif()
 add_test(NAME study_plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_plot.sh
                                  ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_plot PROPERTIES TIMEOUT 120)
+
+# Fuzz regression inputs (fuzz/regressions/<target>/) and seeds (fuzz/corpus/<target>/) replayed
+# through each fuzz target's entry point, built with the normal compiler (scripts/fuzz.sh fuzzes).
+function(gdem_add_fuzz_replay target)
+  add_executable(fuzz_replay_${target} ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${target}.cpp
+                                       ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)
+  target_link_libraries(fuzz_replay_${target} PRIVATE gdem::gdem gdem_build_flags ${ARGN})
+  target_include_directories(fuzz_replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+  add_test(NAME fuzz_replay_${target}
+           COMMAND fuzz_replay_${target} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target}
+                   ${PROJECT_SOURCE_DIR}/fuzz/regressions/${target})
+endfunction()
+gdem_add_fuzz_replay(checkpoint)
+gdem_add_fuzz_replay(lammps_data)
+if(GDEM_BUILD_EXAMPLES)
+  find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+  gdem_add_fuzz_replay(config Boost::program_options)
+endif()
