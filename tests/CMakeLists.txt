@@ -54,6 +54,11 @@ if(GDEM_BUILD_EXAMPLES)
                        driver_cli_initial_state
                        PROPERTIES TIMEOUT 300)
   set_tests_properties(driver_cli_restart PROPERTIES TIMEOUT 1200)
+  # Example 06 writes gdem-run's three output files through the installed run layer.
+  add_test(NAME example_06_outputs
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run/example06_outputs.sh
+                   $<TARGET_FILE:custom_contact_law> $<TARGET_FILE:gdem-run>)
+  set_tests_properties(example_06_outputs PROPERTIES TIMEOUT 300)
 endif()
 
 # gdem-study: run, resume, failures and emit on examples/studies/smoke.ini; figures from a fixed
@@ -68,3 +73,21 @@ endif()
 add_test(NAME study_plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_plot.sh
                                  ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_plot PROPERTIES TIMEOUT 120)
+
+# Fuzz regression inputs (fuzz/regressions/<target>/) and seeds (fuzz/corpus/<target>/) replayed
+# through each fuzz target's entry point, built with the normal compiler (scripts/fuzz.sh fuzzes).
+function(gdem_add_fuzz_replay target)
+  add_executable(fuzz_replay_${target} ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${target}.cpp
+                                       ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cpp)
+  target_link_libraries(fuzz_replay_${target} PRIVATE gdem::gdem gdem_build_flags ${ARGN})
+  target_include_directories(fuzz_replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/examples)
+  add_test(NAME fuzz_replay_${target}
+           COMMAND fuzz_replay_${target} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target}
+                   ${PROJECT_SOURCE_DIR}/fuzz/regressions/${target})
+endfunction()
+gdem_add_fuzz_replay(checkpoint)
+gdem_add_fuzz_replay(lammps_data)
+if(GDEM_BUILD_EXAMPLES)
+  find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+  gdem_add_fuzz_replay(config Boost::program_options)
+endif()
