@@ -21,6 +21,7 @@
 #include "gdem/core/particles.hpp"
 #include "gdem/core/types.hpp"
 #include "gdem/detail/hardware.hpp"
+#include "gdem/detail/simd.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -222,11 +223,65 @@ private:
     }
   }
 
+  /// Lanes of the distance pass's packs (detail/simd.hpp); 1: scalar only.
+  static constexpr std::size_t W = simd::lanes<T> > 1 ? simd::lanes<T> : 1;
+
+  /// r_ij = H (s_i - s_j - round(s_i - s_j)) and |r_ij|^2 of one pair, and whether it touches;
+  /// scalars, or packs of W pairs (the same operations lane by lane).
+  template <class V>
+  GDEM_ALWAYS_INLINE static void separation(const cell_terms& c, V dx, V dy, V dz, V& rx, V& ry,
+                                            V& rz, V& d2) noexcept {
+    if constexpr (std::same_as<V, T>) {
+      dx -= detail::round_small(dx);
+      dy -= detail::round_small(dy);
+      dz -= detail::round_small(dz);
+    } else {
+      dx -= simd::round_small(dx);
+      dy -= simd::round_small(dy);
+      dz -= simd::round_small(dz);
+    }
+    rz = c.h22 * dz;
+    ry = c.h11 * dy + c.h12 * dz;
+    rx = c.h00 * dx + c.h01 * dy + c.h02 * dz;
+    d2 = rx * rx + ry * ry + rz * rz;
+  }
+
+  /// Append pair k to the batch at m (kept when touch = 1: m advances by touch) and keep its
+  /// history: a vector history is zeroed when its pair touched at its last evaluation and is
+  /// apart now (touched[k]: a rare, predictable branch), a non-vector one is copied to the batch
+  /// and reset.
+  GDEM_ALWAYS_INLINE static void keep_pair(const kernel_view<Law>& view, batch& s, std::size_t k,
+                                           std::size_t& m, T rx, T ry, T rz, T d2,
+                                           std::uint32_t touch) noexcept {
+    s.rx[m] = rx;
+    s.ry[m] = ry;
+    s.rz[m] = rz;
+    s.d2[m] = d2;
+    s.k[m] = static_cast<std::uint32_t>(k);
+    if constexpr (Law::has_history) {
+      auto* hist = view.history;
+      if constexpr (vec_history) {
+        // The spring resets when the contact opens (docs/theory.md §2). Only a pair that
+        // touched at its last evaluation can have one (touched), so the springs of pairs
+        // apart are neither read nor rewritten here; a pair changes state rarely, so this
+        // branch is predictable (one on `touch` itself is not).
+        if (view.touched[k] != touch) [[unlikely]] {
+          view.touched[k] = static_cast<std::uint8_t>(touch);
+          if (history_resets<Law> && touch == 0)
+            hist[k].setZero();
+        }
+      } else {
+        s.h[m] = hist[k];
+        if constexpr (history_resets<Law>)
+          hist[k] = contact_history<Law>::zero();
+      }
+    }
+    m += touch;
+  }
+
   /// 1. Distances of the next pairs until the batch is full; returns the number of touching
-  /// pairs appended. A pair is written unconditionally and kept by advancing the count (no
-  /// data-dependent branch); a vector history is zeroed when its pair touched at its last
-  /// evaluation and is apart now (touched[k]: a rare, predictable branch), a non-vector one is
-  /// copied to the batch and reset.
+  /// pairs appended. Pairs go W at a time through packs while W more fit, then one at a time;
+  /// every pair is written and kept by advancing the count (no data-dependent branch).
   GDEM_ALWAYS_INLINE static std::size_t distances(const kernel_view<Law>& view, const cell_terms& c,
                                                   batch& s, std::size_t& k, std::size_t k_end,
                                                   bool prefetch, const vec3<T>* f,
@@ -235,50 +290,53 @@ private:
     const index_pair* pr = view.pairs;
     const vec3<T>* ps = view.s;
     const T* prad = view.radius;
-    auto* hist = view.history;
-    std::uint8_t* was = view.touched;
+    T reach = T(0);
+    if constexpr (reaches_beyond_contact<Law>)
+      reach = view.reach;
     std::size_t m = 0;
+#if GDEM_SIMD
+    if constexpr (W > 1) {
+      using P = simd::pack<T>;
+      while (k + W <= k_end && m + W <= batch_size) {
+        P dx, dy, dz, rsum;
+        for (std::size_t l = 0; l < W; ++l) { // the lanes' loads (SSE2 and AVX have no gather)
+          const std::uint32_t pi = pr[k + l].i, pj = pr[k + l].j;
+          const T* a = ps[pi].data();
+          const T* b = ps[pj].data();
+          dx[l] = a[0] - b[0];
+          dy[l] = a[1] - b[1];
+          dz[l] = a[2] - b[2];
+          rsum[l] = prad[pi] + prad[pj];
+        }
+        if constexpr (reaches_beyond_contact<Law>)
+          rsum += reach;
+        P rx, ry, rz, d2;
+        separation(c, dx, dy, dz, rx, ry, rz, d2);
+        const auto touch = d2 < rsum * rsum; // lanes of all ones or zero
+        for (std::size_t l = 0; l < W; ++l, ++k) {
+          if (prefetch)
+            prefetch_pair(view, k, k_end, f, tq, own0, own1);
+          std::uint32_t t = static_cast<std::uint32_t>(touch[l] & 1);
+          detail::opaque(t);
+          keep_pair(view, s, k, m, rx[l], ry[l], rz[l], d2[l], t);
+        }
+      }
+    }
+#endif
     for (; k < k_end && m < batch_size; ++k) {
       if (prefetch)
         prefetch_pair(view, k, k_end, f, tq, own0, own1);
       const std::uint32_t pi = pr[k].i, pj = pr[k].j;
       const T* a = ps[pi].data();
       const T* b = ps[pj].data();
-      T dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-      dx -= detail::round_small(dx);
-      dy -= detail::round_small(dy);
-      dz -= detail::round_small(dz);
-      const T rz = c.h22 * dz, ry = c.h11 * dy + c.h12 * dz,
-              rx = c.h00 * dx + c.h01 * dy + c.h02 * dz;
-      const T d2 = rx * rx + ry * ry + rz * rz;
-      s.rx[m] = rx;
-      s.ry[m] = ry;
-      s.rz[m] = rz;
-      s.d2[m] = d2;
-      s.k[m] = static_cast<std::uint32_t>(k);
+      T rx, ry, rz, d2;
+      separation(c, a[0] - b[0], a[1] - b[1], a[2] - b[2], rx, ry, rz, d2);
       T rsum = prad[pi] + prad[pj];
       if constexpr (reaches_beyond_contact<Law>)
-        rsum += view.reach;
+        rsum += reach;
       std::uint32_t touch = d2 < rsum * rsum ? 1u : 0u;
       detail::opaque(touch); // a register value: no branch on the comparison
-      if constexpr (Law::has_history) {
-        if constexpr (vec_history) {
-          // The spring resets when the contact opens (docs/theory.md §2). Only a pair that
-          // touched at its last evaluation can have one (touched), so the springs of pairs
-          // apart are neither read nor rewritten here; a pair changes state rarely, so this
-          // branch is predictable (one on `touch` itself is not).
-          if (was[k] != touch) [[unlikely]] {
-            was[k] = static_cast<std::uint8_t>(touch);
-            if (history_resets<Law> && touch == 0)
-              hist[k].setZero();
-          }
-        } else {
-          s.h[m] = hist[k];
-          if constexpr (history_resets<Law>)
-            hist[k] = contact_history<Law>::zero();
-        }
-      }
-      m += touch;
+      keep_pair(view, s, k, m, rx, ry, rz, d2, touch);
     }
     return m;
   }
