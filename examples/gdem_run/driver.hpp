@@ -404,7 +404,16 @@ struct run_context {
   /// cell momentum, and continue the step count, time, phase and F from the checkpoint.
   template <class Sim>
   void resume(Sim& sim) {
-    const auto& ck = *su.restart;
+    const auto& file = *su.restart;
+    // Another law, ensemble or strategy than the file's run: the approximate restart.
+    const bool matching =
+        !file.continuation || sim.continues(*file.continuation, sim.state().size());
+    std::optional<gdem::io::checkpoint<T>> approximate;
+    if (!matching) {
+      approximate = file;
+      approximate->continuation.reset();
+    }
+    const auto& ck = matching ? file : *approximate;
     const gdem::io::resumed r = gdem::io::resume(sim, ck);
     global_step = ck.step;
     last_checkpoint = ck.step;
@@ -430,6 +439,9 @@ struct run_context {
     m["file"] = cfg.restart;
     m["in_place"] = in_place;
     m["exact"] = r.exact;
+    if (!matching)
+      m["not_exact_because"] = "the file's run has another contact law, ensemble or neighbour "
+                               "strategy than this run";
     m["step"] = ck.step;
     m["time"] = ck.time;
     m["phase"] = phase;

@@ -20,7 +20,7 @@ check "progress on stderr" "grep -q 'steps/s' $tmp/err.txt"
 check "json parses" "python3 -c 'import json,sys; r=json.load(open(\"$tmp/a/run.json\")); s=json.load(open(\"$tmp/a/summary.json\")); assert r[\"status\"]==\"completed\"; assert \"tc\" in r[\"derived\"] and \"cell_mass_W_g\" in r[\"derived\"]; assert \"mean\" in s[\"steady\"][\"phi\"]'"
 "$run" --system.particles=120 --run.steps=10 --run.output="$tmp/a" --run.progress=none >/dev/null 2>&1
 check "re-run refused" "[ $? -eq 1 ]"
-check "checkpoints keep springs and P_g" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 3' && grep -q '^cell_momentum ' $tmp/a/state_final.txt && grep -q '^contacts [1-9]' $tmp/a/state_final.txt"
+check "checkpoints keep springs and P_g" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 4' && grep -q '^cell_momentum ' $tmp/a/state_final.txt && grep -q '^contacts [1-9]' $tmp/a/state_final.txt"
 last=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_final.txt")
 "$run" --run.restart="$tmp/a/state_final.txt" --run.steps=800 --run.sample_every=50 \
   --run.output="$tmp/b" --run.progress=none >/dev/null 2>"$tmp/err_b.txt"
@@ -35,7 +35,7 @@ kp=$(sed -n 's/^phase production \([0-9]*\) .*/\1/p' "$tmp/a/state_checkpoint.tx
   --run.progress=none >/dev/null 2>"$tmp/err_c.txt"
 check "restart from state_checkpoint.txt exit 0" "[ $? -eq 0 ]"
 check "periodic checkpoint from production" "grep -q '^phase production ' $tmp/a/state_checkpoint.txt && [ \"\$(sed -n 2p $tmp/c/thermo.csv | cut -d, -f1)\" = '$ck' ]"
-check "frictionless restart has no springs" "python3 -c 'import json; r=json.load(open(\"$tmp/c/run.json\"))[\"restart_result\"]; assert r[\"springs_restored\"]==0 and not r[\"cell_momentum_restored\"] and r[\"cell_momentum_in_file\"], r'"
+check "frictionless restart has no springs" "python3 -c 'import json; r=json.load(open(\"$tmp/c/run.json\"))[\"restart_result\"]; assert r[\"springs_restored\"]==0 and not r[\"cell_momentum_restored\"] and r[\"cell_momentum_in_file\"] and not r[\"exact\"] and \"not_exact_because\" in r, r'"
 # The seed is recorded with all its digits; fixed_cell runs from a fresh start.
 "$run" --system.particles=120 --system.seed=9223372036854775808 --ensemble.type=fixed_cell \
   --run.steps=100 --run.sample_every=50 --run.output="$tmp/d" --run.progress=none >/dev/null 2>"$tmp/err_d.txt"

@@ -170,6 +170,11 @@ public:
                          const state_record<T>& rec) {
     detail::continuation<simulation>::load(*this, p, cell, rec);
   }
+  /// Whether load_continuation would take these tables for n particles (same law, ensemble,
+  /// strategy and N).
+  [[nodiscard]] bool continues(const state_record<T>& rec, std::size_t n) const {
+    return detail::continuation<simulation>::matches(rec, n);
+  }
 
   /// One fused pass over the pair list: forces, torques, contact virial and contact counts.
   /// `history_dt` is the time over which tangential springs advance (the step; 0 freezes them,

@@ -56,6 +56,18 @@ struct continuation {
       s.nb_.save_state(rec);
   }
 
+  /// Whether the tables are of a run with this law, ensemble, strategy and N (load() refuses
+  /// the others); a block missing those keys counts as matching, so that load() names them.
+  static bool matches(const state_record<T>& rec, std::size_t n) {
+    auto same = [&](const char* key, const std::string& run) {
+      return !rec.has(key) || rec.name(key) == run;
+    };
+    return same("law", name_of<typename Sim::law_type>()) &&
+           same("ensemble", name_of<typename Sim::ensemble_type>()) &&
+           same("strategy", name_of<typename Sim::neighbour_type>()) &&
+           (!rec.has("particles") || rec.count("particles") == n);
+  }
+
   static void load(Sim& s, const particles<T>& p, const triclinic_cell<T>& cell,
                    const state_record<T>& rec) {
     const std::size_t n = p.size();
