@@ -217,7 +217,7 @@ TEST_CASE("no allocation in the step: the paper's configuration, 1 and 2 threads
     gdem::simulation sim(p, c, gdem::hooke<double>(gdem::to_hooke_params(cal)),
                          gdem::constant_stress<double>(sc),
                          gdem::nested_verlet_list<double>(0.2, 0.02), options(cal.dt, threads));
-    const window w = count_window(sim, 150, 150);
+    const window w = count_window(sim, 400, 150);
     CHECK(w.builds > 0);
     CHECK(w.refilterings > w.builds);
     CHECK(w.allocations == 0);
