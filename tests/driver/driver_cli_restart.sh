@@ -42,7 +42,7 @@ small="--system.particles=150 --run.sample_every=20"
 large="--system.particles=1500 --neighbour.strategy=verlet_list --run.sample_every=20"
 for threads in 1 2; do
   sys="$small --run.steps=3000"
-  [ $threads = 2 ] && sys="$large --run.steps=300"
+  [ $threads = 2 ] && sys="$large --run.steps=3000"
   compare "stress.t$threads" 1 3 $sys --run.threads=$threads
   compare "volume.t$threads" 1 3 $sys --run.threads=$threads \
     --ensemble.type=constant_volume --ensemble.volume_fraction=0.6
