@@ -19,9 +19,9 @@ compare() {
   check "$name: straight run exit 0 ($(tail -1 "$s.err"))" "[ $? -eq 0 ]"
   "$run" --run.output="$k" --run.progress=none "$@" >/dev/null 2>"$k.err" &
   local pid=$! t=0
-  while [ $t -lt 1200 ]; do
+  while [ $t -lt 3000 ]; do
     if [ -f "$k/thermo.csv" ] && awk -F, -v p="$phase" -v n="$rows" 'NR>1 && $3==p {f++} END {exit !(f>=n)}' "$k/thermo.csv"; then break; fi
-    sleep 0.05; t=$((t+1))
+    sleep 0.02; t=$((t+1))
   done
   kill -TERM $pid
   wait $pid
@@ -41,7 +41,7 @@ small="--system.particles=150 --run.sample_every=20"
 # Two threads split the force pass above 4096 listed pairs: a larger system.
 large="--system.particles=1500 --neighbour.strategy=verlet_list --run.sample_every=20"
 for threads in 1 2; do
-  sys="$small --run.steps=3000"
+  sys="$small --run.steps=20000"
   [ $threads = 2 ] && sys="$large --run.steps=3000"
   compare "stress.t$threads" 1 3 $sys --run.threads=$threads
   compare "volume.t$threads" 1 3 $sys --run.threads=$threads \
