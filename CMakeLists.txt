@@ -50,6 +50,10 @@ if(GDEM_SANITIZE)
   target_compile_options(gdem_build_flags INTERFACE -fsanitize=address,undefined
                                                     -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(gdem_build_flags INTERFACE -fsanitize=address,undefined)
+  # GCC 12 at -O1 with AddressSanitizer reports Eigen matrices built from Zero() as maybe
+  # uninitialized (false positives); every other build keeps the warning as an error.
+  target_compile_options(gdem_build_flags INTERFACE
+    $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
 endif()
 # ThreadSanitizer sees OpenMP's barriers and tasks only through LLVM's OpenMP tool Archer
 # (libarcher), which the runtime loads from OMP_TOOL_LIBRARIES; with GCC's libgomp, which is not
