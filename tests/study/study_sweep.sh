@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# gdem-study's expansion of a study file into points: [study KEY=VALUE] sections give the points
+# with that value their own lists (two frictions with different tau/p lists expand to exactly
+# the intended points, with the right configs); bad sections are refused with their name;
+# examples/studies/paper.ini expands to its 48 points. Needs no gdem-run (emit only writes files).
+#   study_sweep.sh GDEM_STUDY SOURCE_DIR
+set -euo pipefail
+study=$1
+src=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*" >&2; exit 1; }
+export GDEM_RUN=/nonexistent GDEM_CALIBRATE=/nonexistent
+
+cat >"$work/two.ini" <<'INI'
+[study]
+name = two
+mu_s = 0.1, 0.3
+tau_over_p = 0.4, 0.5, 0.6
+seeds = 1, 2
+N = 200
+steps = 1000
+
+[study mu_s = 0.1]
+tau_over_p = range(0.2, 0.3, 0.1)
+N = 300
+INI
+"$study" emit parallel "$work/two.ini" --out "$work/two" >/dev/null || fail "emit exit $?"
+sed 's/.* run-point [^ ]* //' "$work/two/parallel/jobs.txt" >"$work/got.txt"
+cat >"$work/want.txt" <<'TXT'
+mus0.1_tau0.2_seed1_N300
+mus0.1_tau0.2_seed2_N300
+mus0.1_tau0.3_seed1_N300
+mus0.1_tau0.3_seed2_N300
+mus0.3_tau0.4_seed1_N200
+mus0.3_tau0.4_seed2_N200
+mus0.3_tau0.5_seed1_N200
+mus0.3_tau0.5_seed2_N200
+mus0.3_tau0.6_seed1_N200
+mus0.3_tau0.6_seed2_N200
+TXT
+diff "$work/want.txt" "$work/got.txt" || fail "the points are not the intended ones"
+cmp "$work/got.txt" "$work/two/points.txt" || fail "points.txt differs from jobs.txt"
+for n in $(cat "$work/want.txt"); do
+  ini=$work/two/points/$n/point.ini
+  mu=${n#mus}; mu=${mu%%_*}
+  tau=${n#*_tau}; tau=${tau%%_*}
+  seed=${n#*_seed}; seed=${seed%%_*}
+  np=${n##*_N}
+  grep -qx "friction = $mu" "$ini" && grep -qx "shear_stress_ratio = $tau" "$ini" &&
+    grep -qx "seed = $seed" "$ini" && grep -qx "particles = $np" "$ini" ||
+    { cat "$ini"; fail "$n: point.ini does not hold its values"; }
+done
+
+# Bad sections name themselves.
+refuse() {  # refuse WHAT PATTERN: the study file $work/bad.ini exits 1 with PATTERN on stderr
+  set +e
+  "$study" emit parallel "$work/bad.ini" --out "$work/bad" >/dev/null 2>"$work/bad.err"
+  local rc=$?
+  set -e
+  [ $rc = 1 ] && grep -q -- "$2" "$work/bad.err" || { cat "$work/bad.err"; fail "$1: exit $rc"; }
+}
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.2]\ntau_over_p = 0.4\n' >"$work/bad.ini"
+refuse "a value the study does not sweep" "\[study mu_s=0.2\]: 0.2 is not one of the study's values of mu_s"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\np = 1e-3\n' >"$work/bad.ini"
+refuse "a key without a value for the other points" "\[study mu_s=0.1\] p: give p a value"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmu_s = 0.2\n' >"$work/bad.ini"
+refuse "the selecting key overridden" "a key that selects points cannot be overridden"
+printf '[study]\nmu_s = 0.1, 0.3\np = 1, 2\ntau_over_p = 0.5\n[study mu_s=0.1]\ntau_over_p = 0.4\n[study p=1]\ntau_over_p = 0.3\n' >"$work/bad.ini"
+refuse "two sections for one point" "both set ensemble.shear_stress_ratio for one point"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmax_steps = 10\n' >"$work/bad.ini"
+refuse "a study setting" "'max_steps' is neither a \[study\] shorthand"
+printf '[study]\nmu_s = 0.1\n[sweep]\nmu_s = 0.2\n' >"$work/bad.ini"
+refuse "an unknown section" "\[sweep\]: unknown section"
+
+# The paper's study: 8 tau/p of its own per friction, 2 seeds each.
+"$study" emit parallel "$src/examples/studies/paper.ini" --out "$work/paper" >/dev/null
+[ "$(wc -l <"$work/paper/points.txt")" = 48 ] || fail "paper.ini does not expand to 48 points"
+for mu in 0.1 0.18 0.3; do
+  [ "$(grep -c "^mus${mu}_.*_seed1$" "$work/paper/points.txt")" = 8 ] || fail "mu_s $mu: not 8 tau/p"
+done
+grep -qx "mus0.1_tau0.22_seed1" "$work/paper/points.txt" && grep -qx "mus0.1_tau0.5_seed2" "$work/paper/points.txt" &&
+  grep -qx "mus0.18_tau0.58_seed1" "$work/paper/points.txt" && grep -qx "mus0.3_tau0.65_seed2" "$work/paper/points.txt" ||
+  fail "paper.ini: the per-friction ranges are not the documented ones"
+! grep -q "^mus0.1_tau0.6" "$work/paper/points.txt" || fail "paper.ini: mu_s 0.1 still runs tau/p 0.6"
+echo "study_sweep: all checks passed"
