@@ -77,6 +77,10 @@ set_tests_properties(study_plot PROPERTIES TIMEOUT 120)
 add_test(NAME study_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_sweep.sh
                                   ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_sweep PROPERTIES TIMEOUT 120)
+# Flowing, runaway, unsteady and arrested points of a fixed study folder (figures if matplotlib).
+add_test(NAME study_classify COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_classify.sh
+                                     ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
+set_tests_properties(study_classify PROPERTIES TIMEOUT 120)
 
 # Fuzz regression inputs (fuzz/regressions/<target>/) and seeds (fuzz/corpus/<target>/) replayed
 # through each fuzz target's entry point, built with the normal compiler (scripts/fuzz.sh fuzzes).
