@@ -81,6 +81,14 @@ set_tests_properties(study_sweep PROPERTIES TIMEOUT 120)
 add_test(NAME study_classify COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_classify.sh
                                      ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_classify PROPERTIES TIMEOUT 120)
+# Calibration groups of a fixed study folder, with gdem-calibrate's fits when it is built.
+set(study_calibrate_args ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
+if(GDEM_BUILD_EXAMPLES)
+  list(APPEND study_calibrate_args $<TARGET_FILE:gdem-calibrate>)
+endif()
+add_test(NAME study_calibrate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_calibrate.sh
+                                      ${study_calibrate_args})
+set_tests_properties(study_calibrate PROPERTIES TIMEOUT 120)
 
 # Fuzz regression inputs (fuzz/regressions/<target>/) and seeds (fuzz/corpus/<target>/) replayed
 # through each fuzz target's entry point, built with the normal compiler (scripts/fuzz.sh fuzzes).
