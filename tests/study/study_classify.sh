@@ -3,7 +3,7 @@
 # flowing when certified steady or when phi and I do not drift over its window; one whose phi
 # falls and I grows is runaway, one drifting the other way unsteady; both are marked in
 # study.csv, the table and the figures' caption and left out of the calibration, while
-# arrested points are kept (gdem-calibrate lists them) and marked ARR.
+# arrested points are kept (gdem-calibrate lists them), marked ARR with the steps they ran.
 #   study_classify.sh GDEM_STUDY SOURCE_DIR
 set -euo pipefail
 study=$1
@@ -42,7 +42,8 @@ print("regimes", got)
 PY
 grep -q "^runaway .* RUNAWAY " "$work/out.txt" || fail "the table does not mark the runaway point"
 grep -q "^unsteady .* UNSTEADY " "$work/out.txt" || fail "the table does not mark the unsteady point"
-grep -q "^arrested .* ARR " "$work/out.txt" || fail "the table does not mark the arrested point"
+grep -q "^arrested .* ARR  *40000 " "$work/out.txt" ||
+  fail "the table does not mark the arrested point with its steps"
 grep -q "6 completed (3 flowing, 1 runaway, 1 unsteady, 1 arrested)" "$work/out.txt" ||
   { head -1 "$work/out.txt"; fail "the counts do not give the regimes"; }
 calls=$(cat "$work/calls")
@@ -57,7 +58,7 @@ if python3 -c 'import matplotlib' 2>/dev/null || /usr/bin/python3 -c 'import mat
   cap=$d/figures/caption.txt
   grep -q "1 runaway (crosses, not fitted: mu_s 0.3 tau/p 0.65 seed 1)" "$cap" &&
     grep -q "1 unsteady (crosses, not fitted: mu_s 0.3 tau/p 0.4 seed 1)" "$cap" &&
-    grep -q "1 arrested" "$cap" || { cat "$cap"; fail "the caption does not list the regimes"; }
+    grep -q "1 arrested (triangles at the left edge, each run through all its steps; mu_s 0.3: tau/p 0.3)" "$cap" || { cat "$cap"; fail "the caption does not list the regimes"; }
   [ -s "$d/figures/friction_and_phi.png" ] || fail "no figure"
 fi
 echo "study_classify: all checks passed"
