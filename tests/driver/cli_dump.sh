@@ -3,12 +3,7 @@
 # (triclinic box bounds, the documented columns); the last frame parsed back agrees with
 # state_final.txt (box, count, one particle's fields), and LAMMPS itself (lmp read_dump) reads it.
 # usage: cli_dump.sh /path/to/gdem-run
-set -u
-run=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0 fail=0
-check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+source "$(dirname "$0")/common.sh"
 # A sheared cell (constant_volume: xy tilts), a frame every 100 steps and one of the final state,
 # which state_final.txt also holds.
 "$run" --system.particles=150 --ensemble.type=constant_volume --ensemble.volume_fraction=0.5 \
@@ -120,5 +115,4 @@ if command -v lmp >/dev/null; then
 else
   echo "note: lmp not found; the LAMMPS reader check is left out"
 fi
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

@@ -1,11 +1,7 @@
 #!/usr/bin/env bash
 # gdem-run configuration errors: each must exit 1, name the key, and write nothing into run.output.
 # usage: cli_errors.sh /path/to/gdem-run
-set -u
-run=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0 fail=0
+source "$(dirname "$0")/common.sh"
 expect_error() { # key, args...
   local key=$1; shift
   local out="$tmp/out_$pass$fail"
@@ -101,5 +97,4 @@ for name in "hooke | frictionless | hertz_mindlin" \
             "nested_verlet_list | verlet_list | linked_cells | all_pairs"; do
   if tr -s '[:space:]' ' ' <<<"$help" | grep -qF -- "$name"; then pass=$((pass+1)); else echo "FAIL: --help lacks '$name'"; fail=$((fail+1)); fi
 done
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

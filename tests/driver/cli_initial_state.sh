@@ -3,12 +3,7 @@
 # installed, else by hand) or from a gdem state file, told apart by content; its particles and cell
 # are the file's; a bad file is refused naming run.initial_state and FILE:LINE.
 # usage: cli_initial_state.sh /path/to/gdem-run
-set -u
-run=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0 fail=0
-check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+source "$(dirname "$0")/common.sh"
 common=(--system.diameter_min=1 --system.diameter_max=1 --ensemble.type=fixed_cell
         --run.steps=200 --run.sample_every=100 --run.progress=none)
 # 27 spheres of diameter 1 and density 6/pi (mass 1) on a cubic lattice of spacing 3 in a
@@ -59,5 +54,4 @@ refuse "with system.particles" "system.particles: is not read with run.initial_s
   --run.initial_state="$tmp/lmp.data" --system.particles=50
 refuse "units that do not describe the file" "system.density" \
   --run.initial_state="$tmp/lmp.data" --system.density=2
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

@@ -2,12 +2,7 @@
 # gdem-run end to end on a tiny system: outputs exist, thermo.csv has the documented columns,
 # run.json and summary.json parse, a re-run into the same folder is refused, periodic checkpoints
 # are written, and a restart from the final state continues its step count with its springs.
-set -u
-run=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0 fail=0
-check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+source "$(dirname "$0")/common.sh"
 "$run" --system.particles=120 --run.steps=600 --run.sample_every=50 --run.preparation_max_steps=3000 \
   --run.checkpoint_every=500 --run.output="$tmp/a" --run.progress=plain 2>"$tmp/err.txt" >/dev/null
 check "exit 0" "[ $? -eq 0 ]"
@@ -56,5 +51,4 @@ check "dense constant_volume refused (exit 3)" "[ $? -eq 3 ] && grep -q 'run.all
   --run.compression_rate=0.01 --run.steps=50 --run.sample_every=50 --run.output="$tmp/f" \
   --run.allow_overlap=true --run.progress=none >/dev/null 2>"$tmp/err_f.txt"
 check "allow_overlap runs with a warning" "[ $? -eq 0 ] && python3 -c 'import json; r=json.load(open(\"$tmp/f/run.json\")); assert r[\"warnings\"] and r[\"preparation_result\"][\"springs_kept\"] > 0 and r[\"production_start\"][\"max_overlap_over_diameter\"] > 0.05, r'"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

@@ -3,12 +3,7 @@
 # status "interrupted", thermo.csv of whole rows, a state_checkpoint.txt of the current step that
 # resumes the run in place (the earlier rows kept once, the step count continuing).
 # usage: cli_signals.sh /path/to/gdem-run
-set -u
-run=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0 fail=0
-check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+source "$(dirname "$0")/common.sh"
 ncol=47
 # Start a run in the background, wait for $4 thermo rows of phase $2, send signal $3; returns rc.
 interrupt() { # out phase signal rows args...
@@ -75,5 +70,4 @@ check "dump frames once each, whole, across the resume" "awk 'p {print} {p = (\$
 "$run" --run.output="$b" --run.progress=none --run.restart="$b/state_checkpoint.txt" \
   --run.steps=$k >/dev/null 2>"$b.err3"
 check "run.steps below the checkpoint's count refused" "[ $? -eq 1 ] && grep -q 'run.steps' $b.err3"
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish
