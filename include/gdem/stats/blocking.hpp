@@ -70,6 +70,60 @@ struct blocking_result {
 namespace detail {
 template <class T>
 using accumulate_t = std::conditional_t<(sizeof(T) < sizeof(double)), double, T>;
+
+/// Every blocking level of `work` (overwritten by the pair averaging), level 0 first.
+template <class T, class A>
+std::vector<blocking_level<T>> blocking_levels(std::vector<A>& work) {
+  std::vector<blocking_level<T>> levels;
+  std::size_t m = work.size();
+  std::size_t block = 1;
+  while (m >= 2) {
+    A level_mean = 0;
+    for (std::size_t i = 0; i < m; ++i)
+      level_mean += work[i];
+    level_mean /= A(m);
+    A c0 = 0;
+    for (std::size_t i = 0; i < m; ++i) {
+      const A d = work[i] - level_mean;
+      c0 += d * d;
+    }
+    c0 /= A(m);
+    const A s = std::sqrt(c0 / A(m - 1));
+    levels.push_back({block, m, T(c0), T(s), T(s / std::sqrt(A(2) * A(m - 1)))});
+    const std::size_t half = m / 2;
+    for (std::size_t i = 0; i < half; ++i)
+      work[i] = A(0.5) * (work[2 * i] + work[2 * i + 1]);
+    m = half;
+    block *= 2;
+  }
+  return levels;
+}
+
+/// The first of levels 0..usable-1 meeting B^3 > 2 n (s_k/s_0)^4, or `usable` if none does.
+template <class A, class T>
+std::size_t lee_level(const std::vector<blocking_level<T>>& lv, std::size_t n, std::size_t usable) {
+  const A s0 = A(lv.front().std_error);
+  for (std::size_t k = 0; k < usable; ++k) {
+    const A b = A(lv[k].block_size);
+    const A ratio = A(lv[k].std_error) / s0;
+    if (b * b * b > A(2) * A(n) * ratio * ratio * ratio * ratio)
+      return k;
+  }
+  return usable;
+}
+
+/// Whether the chosen level has enough later usable levels and every one agrees with it.
+template <class A, class T>
+bool plateau_agrees(const std::vector<blocking_level<T>>& lv, std::size_t chosen,
+                    std::size_t usable, const blocking_options& opt) {
+  bool agree = usable - chosen >= std::max<std::size_t>(opt.min_plateau_levels, 1);
+  for (std::size_t j = chosen + 1; j < usable && agree; ++j) {
+    const A diff = std::abs(A(lv[j].std_error) - A(lv[chosen].std_error));
+    const A ej = A(lv[j].std_error_error), ek = A(lv[chosen].std_error_error);
+    agree = diff <= A(opt.consistency) * std::sqrt(ej * ej + ek * ek);
+  }
+  return agree;
+}
 } // namespace detail
 
 /// Blocking analysis of the series x (header comment).
@@ -87,34 +141,12 @@ blocking_result<T> block_average(const R& x, const blocking_options& opt = {}) {
   acc total = 0;
   for (acc v : work)
     total += v;
-  const acc mean_all = total / acc(res.n);
-  res.mean = T(mean_all);
+  res.mean = T(total / acc(res.n));
   if (res.n < 2) {
     res.std_error = res.std_error_error = nan;
     return res;
   }
-
-  std::size_t m = res.n;
-  std::size_t block = 1;
-  while (m >= 2) {
-    acc level_mean = 0;
-    for (std::size_t i = 0; i < m; ++i)
-      level_mean += work[i];
-    level_mean /= acc(m);
-    acc c0 = 0;
-    for (std::size_t i = 0; i < m; ++i) {
-      const acc d = work[i] - level_mean;
-      c0 += d * d;
-    }
-    c0 /= acc(m);
-    const acc s = std::sqrt(c0 / acc(m - 1));
-    res.levels.push_back({block, m, T(c0), T(s), T(s / std::sqrt(acc(2) * acc(m - 1)))});
-    const std::size_t half = m / 2;
-    for (std::size_t i = 0; i < half; ++i)
-      work[i] = acc(0.5) * (work[2 * i] + work[2 * i + 1]);
-    m = half;
-    block *= 2;
-  }
+  res.levels = detail::blocking_levels<T>(work);
 
   const auto& lv = res.levels;
   const std::size_t min_blocks = std::max<std::size_t>(opt.min_blocks, 2);
@@ -126,32 +158,15 @@ blocking_result<T> block_average(const R& x, const blocking_options& opt = {}) {
     res.std_error_error = lv.front().std_error_error;
     return res;
   }
-
-  const acc s0 = acc(lv.front().std_error);
-  if (s0 == acc(0)) { // constant series
+  if (lv.front().std_error == T(0)) { // constant series
     res.std_error = res.std_error_error = T(0);
     res.plateau_found = true;
     return res;
   }
 
-  std::size_t chosen = usable; // none yet
-  for (std::size_t k = 0; k < usable; ++k) {
-    const acc b = acc(lv[k].block_size);
-    const acc ratio = acc(lv[k].std_error) / s0;
-    if (b * b * b > acc(2) * acc(res.n) * ratio * ratio * ratio * ratio) {
-      chosen = k;
-      break;
-    }
-  }
-
+  const std::size_t chosen = detail::lee_level<acc>(lv, res.n, usable);
   if (chosen < usable) {
-    bool agree = usable - chosen >= std::max<std::size_t>(opt.min_plateau_levels, 1);
-    for (std::size_t j = chosen + 1; j < usable && agree; ++j) {
-      const acc diff = std::abs(acc(lv[j].std_error) - acc(lv[chosen].std_error));
-      const acc ej = acc(lv[j].std_error_error), ek = acc(lv[chosen].std_error_error);
-      agree = diff <= acc(opt.consistency) * std::sqrt(ej * ej + ek * ek);
-    }
-    res.plateau_found = agree;
+    res.plateau_found = detail::plateau_agrees<acc>(lv, chosen, usable, opt);
     res.plateau_level = chosen;
   }
   if (!res.plateau_found) {
