@@ -94,6 +94,47 @@ TEST_CASE("blocking: AR(1) recovers the exact standard error of the mean within 
   }
 }
 
+TEST_CASE("blocking: AR(1) with tau_int = 20 samples needs a few hundred tau_int for a plateau") {
+  // phi = exp(-1/20): tau_int = (1 + phi)/(2 (1 - phi)) = 20.0 samples, g = 2 tau_int = 40. The
+  // Lee level with >= 8 blocks needs n > 32 g; with the power-of-two grid and the noise of s_k a
+  // plateau is found in most runs of 200 tau_int and in all of 400 tau_int.
+  const double phi = std::exp(-1.0 / 20.0);
+  int found_4000 = 0, found_8000 = 0, within = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    CAPTURE(seed);
+    CHECK_FALSE(gdem::block_average(ar1(200, phi, seed)).plateau_found);
+    CHECK_FALSE(gdem::block_average(ar1(1000, phi, seed)).plateau_found);
+    found_4000 += gdem::block_average(ar1(4000, phi, seed)).plateau_found;
+    const auto r = gdem::block_average(ar1(8000, phi, seed));
+    found_8000 += r.plateau_found;
+    CHECK(r.levels[r.plateau_level].n_blocks >= 8);
+    within += std::abs(r.std_error - ar1_exact_sem(8000, phi)) <= 2.0 * r.std_error_error;
+  }
+  MESSAGE("tau_int = 20: plateau in " << found_4000 << " of 20 runs of 4000 samples, " << found_8000
+                                      << " of 20 of 8000 (" << within
+                                      << " within 2 e_k of the exact error)");
+  CHECK(found_4000 >= 10);
+  CHECK(found_8000 == 20);
+  CHECK(within >= 18);
+}
+
+TEST_CASE("blocking: a later level rising above the chosen one refuses the plateau") {
+  // White noise (a plateau from level 0) plus a slow square wave of period n/2 samples, which
+  // leaves the fine levels alone and lifts the levels of n/16 samples and more.
+  const std::size_t n = 1 << 14;
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> nd;
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i)
+    x[i] = nd(g);
+  CHECK(gdem::block_average(x).plateau_found);
+  for (std::size_t i = 0; i < n; ++i)
+    x[i] += ((i / (n / 4)) % 2 == 0 ? 0.05 : -0.05);
+  const auto r = gdem::block_average(x);
+  CHECK_FALSE(r.plateau_found);
+  CHECK(r.std_error > 2.0 * r.levels[0].std_error);
+}
+
 TEST_CASE("blocking flags series without a plateau") {
   SUBCASE("random walk") {
     std::mt19937_64 g(21);
@@ -172,6 +213,22 @@ TEST_CASE("steady state: stationary series are steady from the start (z = 2: ~95
   MESSAGE("stationary AR(1): steady from 0 in " << at_zero << " of " << trials);
   CHECK(found == trials);
   CHECK(at_zero >= 34);
+}
+
+TEST_CASE("steady state needs halves of a few hundred correlation times") {
+  // tau_int = 20 samples: halves of at most 500 samples (25 tau_int) never resolve the error, so
+  // the drift test cannot certify; halves of 8000 (400 tau_int) are certified from the start.
+  const double phi = std::exp(-1.0 / 20.0);
+  int short_steady = 0, long_steady = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    short_steady += gdem::steady_state_start(ar1(1000, phi, 300 + seed, 0.55)).has_value();
+    const auto s = gdem::steady_state_start(ar1(16000, phi, 300 + seed, 0.55));
+    long_steady += s.has_value() && *s == 0;
+  }
+  MESSAGE("tau_int = 20: certified in " << short_steady << " of 20 runs of 1000 samples, from 0 in "
+                                        << long_steady << " of 20 runs of 16000");
+  CHECK(short_steady == 0);
+  CHECK(long_steady >= 17);
 }
 
 TEST_CASE("steady state: an exponential transient is cut off, a trend is never steady") {

@@ -7,13 +7,18 @@
 //   s_k = sqrt(c0 / (n_k - 1))         (estimate of the standard error of the mean)
 //   e_k = s_k / sqrt(2 (n_k - 1))      (its own standard deviation)
 // s_k rises with k while blocks are shorter than the correlation time and then stays on a plateau.
-// Choice of level (documented criterion): among levels with at least min_blocks blocks, the first
-// with B_k^3 > 2 n (s_k/s_0)^4 (Lee et al., Phys. Rev. E 83, 066706 (2011)), which balances the
-// O(tau/B) bias against the O(sqrt(B/n)) noise. plateau_found requires that level to exist, to be
-// followed by at least (min_plateau_levels - 1) usable levels, and every later usable level to
-// agree with it: |s_j - s_k| <= consistency * sqrt(e_j^2 + e_k^2). Without a plateau the reported
-// error is the largest s_k over the usable levels (a lower bound: the series is too short or not
-// stationary) and plateau_found = false.
+// Choice of level (documented criterion): among levels with at least min_blocks = 8 blocks, the
+// first with B_k^3 > 2 n (m_k/s_0)^4 (Lee et al., Phys. Rev. E 83, 066706 (2011), there with s_k),
+// which balances the O(tau/B) bias against the O(sqrt(B/n)) noise; m_k = max_{j<=k} s_j, so that
+// a level whose s_k dips by noise below a finer one is not taken for the plateau. e_k states the
+// noise of the value s_k read there.
+// Since (s_k/s_0)^2 -> g = 2 tau_int (tau_int in samples), a level with 8 or more blocks passes
+// only when n > 32 g = 64 tau_int. plateau_found requires that level and every later level with
+// at least check_blocks = 4 blocks to agree with it, |s_j - s_k| <= consistency sqrt(e_j^2 + e_k^2)
+// with e_j = s_k / sqrt(2 (n_j - 1)) its spread if the plateau is real. No later level need exist:
+// a still-rising s_k fails this check or the Lee criterion itself.
+// Without a plateau the reported error is the largest s_k over the levels with min_blocks blocks
+// (a lower bound: the series is too short or not stationary) and plateau_found = false.
 // Edge cases: n = 0 gives NaN mean; n = 1 gives NaN error; a constant series has error 0 and a
 // plateau. Accumulation is in double at least, so float series are fine.
 // combine_realisations: the mean of R independent runs' means (equal weights), with two standard
@@ -42,9 +47,9 @@ template <scalar_series R>
 using series_scalar_t = std::remove_cv_t<std::ranges::range_value_t<R>>;
 
 struct blocking_options {
-  std::size_t min_blocks = 16;        ///< levels with fewer blocks are not used
-  std::size_t min_plateau_levels = 2; ///< chosen level plus this minus one later usable levels
-  double consistency = 3.0;           ///< agreement of later levels, in combined sigmas
+  std::size_t min_blocks = 8;   ///< the level read as the plateau has at least this many blocks
+  std::size_t check_blocks = 4; ///< later levels with at least this many blocks must agree
+  double consistency = 3.0;     ///< agreement of later levels, in combined sigmas
 };
 
 template <scalar T = double>
@@ -99,30 +104,35 @@ std::vector<blocking_level<T>> blocking_levels(std::vector<A>& work) {
   return levels;
 }
 
-/// The first of levels 0..usable-1 meeting B^3 > 2 n (s_k/s_0)^4, or `usable` if none does.
+/// The first of levels 0..usable-1 meeting B^3 > 2 n (m_k/s_0)^4, with m_k = max_{j<=k} s_j, or
+/// `usable` if none does.
 template <class A, class T>
 std::size_t lee_level(const std::vector<blocking_level<T>>& lv, std::size_t n, std::size_t usable) {
   const A s0 = A(lv.front().std_error);
+  A highest = 0;
   for (std::size_t k = 0; k < usable; ++k) {
     const A b = A(lv[k].block_size);
-    const A ratio = A(lv[k].std_error) / s0;
+    highest = std::max(highest, A(lv[k].std_error));
+    const A ratio = highest / s0;
     if (b * b * b > A(2) * A(n) * ratio * ratio * ratio * ratio)
       return k;
   }
   return usable;
 }
 
-/// Whether the chosen level has enough later usable levels and every one agrees with it.
+/// Whether every later level with at least `check_blocks` blocks agrees with the chosen one; e_j
+/// is taken at the chosen s_k (the plateau hypothesis), not at a level's own, noisy s_j.
 template <class A, class T>
 bool plateau_agrees(const std::vector<blocking_level<T>>& lv, std::size_t chosen,
-                    std::size_t usable, const blocking_options& opt) {
-  bool agree = usable - chosen >= std::max<std::size_t>(opt.min_plateau_levels, 1);
-  for (std::size_t j = chosen + 1; j < usable && agree; ++j) {
-    const A diff = std::abs(A(lv[j].std_error) - A(lv[chosen].std_error));
-    const A ej = A(lv[j].std_error_error), ek = A(lv[chosen].std_error_error);
-    agree = diff <= A(opt.consistency) * std::sqrt(ej * ej + ek * ek);
+                    const blocking_options& opt) {
+  const std::size_t check_blocks = std::max<std::size_t>(opt.check_blocks, 2);
+  for (std::size_t j = chosen + 1; j < lv.size() && lv[j].n_blocks >= check_blocks; ++j) {
+    const A sk = A(lv[chosen].std_error), diff = std::abs(A(lv[j].std_error) - sk);
+    const A ej = sk / std::sqrt(A(2) * A(lv[j].n_blocks - 1)), ek = A(lv[chosen].std_error_error);
+    if (diff > A(opt.consistency) * std::sqrt(ej * ej + ek * ek))
+      return false;
   }
-  return agree;
+  return true;
 }
 } // namespace detail
 
@@ -166,7 +176,7 @@ blocking_result<T> block_average(const R& x, const blocking_options& opt = {}) {
 
   const std::size_t chosen = detail::lee_level<acc>(lv, res.n, usable);
   if (chosen < usable) {
-    res.plateau_found = detail::plateau_agrees<acc>(lv, chosen, usable, opt);
+    res.plateau_found = detail::plateau_agrees<acc>(lv, chosen, opt);
     res.plateau_level = chosen;
   }
   if (!res.plateau_found) {

@@ -80,9 +80,9 @@ drift_result<T> test_drift(const R& x, const steady_state_options& opt = {}) {
   d.plateau_second = second.plateau_found;
   const T mean = T(0.5) * (first.mean + second.mean);
   const T ad = std::abs(d.drift);
-  const bool small = ad <= T(opt.z) * d.drift_error ||
-                     ad <= T(opt.tolerance) + T(opt.relative_tolerance) * std::abs(mean);
-  d.steady = small && (!opt.require_plateau || d.plateau_second);
+  const bool within_noise = ad <= T(opt.z) * d.drift_error;
+  const bool tolerated = ad <= T(opt.tolerance) + T(opt.relative_tolerance) * std::abs(mean);
+  d.steady = tolerated || (within_noise && (!opt.require_plateau || d.plateau_second));
   return d;
 }
 
