@@ -81,7 +81,7 @@ drift_result<T> test_drift(const R& x, const steady_state_options& opt = {}) {
   const T mean = T(0.5) * (first.mean + second.mean);
   const T ad = std::abs(d.drift);
   const bool within_noise = ad <= T(opt.z) * d.drift_error;
-  const bool tolerated = ad <= T(opt.tolerance) + T(opt.relative_tolerance) * std::abs(mean);
+  const bool tolerated = ad < T(opt.tolerance) + T(opt.relative_tolerance) * std::abs(mean);
   d.steady = tolerated || (within_noise && (!opt.require_plateau || d.plateau_second));
   return d;
 }
