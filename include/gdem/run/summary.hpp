@@ -2,8 +2,9 @@
 //
 // Steady window: gdem::steady_state_start on the series the ensemble leaves free (phi and the
 // slope of F_xy under imposed stress, p and sigma_xy at fixed volume and rate; drift between the
-// halves of the tail within two standard errors, with a blocking plateau); if no start passes,
-// the second half of production is used and steady_state_found = false.
+// halves of the tail within two standard errors, with a blocking plateau, which needs halves of
+// a few hundred correlation times of the slowest watched series); if no start passes, the second
+// half of production is used and steady_state_found = false.
 // Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
 // (gdem::block_average; plateau_found says whether every such series reached a plateau).
 // Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -

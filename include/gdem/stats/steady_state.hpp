@@ -4,9 +4,12 @@
 // Criterion (drift test) for a series x on [s, n): split it into two equal halves with means m1, m2
 // and let se2 be the blocking standard error of the second half (gdem/stats/blocking.hpp). The
 // tail is steady when
-//     |m2 - m1| <= z sqrt(2) se2   or   |m2 - m1| <= tolerance + relative_tolerance |mean|,
-// and, with require_plateau, the second half's blocking found a plateau (otherwise its correlation
-// time is not resolved and steadiness cannot be judged). Under the steady hypothesis both halves
+//     |m2 - m1| <= z sqrt(2) se2 and, with require_plateau, the second half's blocking found a
+//     plateau (otherwise its correlation time is not resolved and se2 is only a lower bound), or
+//     |m2 - m1| < tolerance + relative_tolerance |mean| (a drift declared acceptable, no error
+//     needed; zero tolerances accept nothing).
+// With the plateau rule of gdem/stats/blocking.hpp a half needs more than 64 tau_int samples
+// (reliably a few hundred) before any start can pass. Under the steady hypothesis both halves
 // have the same error; se2 stands for both because a transient left in the first half would inflate
 // that half's own blocking error and hide itself. Each half needs at least min_samples samples.
 // Power: a drift smaller than ~z sqrt(2) se2 over the tail is not seen; set tolerance or
