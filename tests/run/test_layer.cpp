@@ -10,6 +10,7 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -147,4 +148,47 @@ TEST_CASE("dump_writer: whole frames of every particle") {
   CHECK(lines[0] == "ITEM: TIMESTEP");
   CHECK(lines[3] == "60");
   CHECK(lines[69 + 1] == "3");
+}
+
+TEST_CASE("current_frame_shear: the slope is L_xy at large strain, where F_xy's is not") {
+  // F = s (I + gamma e_x e_y^T): an isotropic breathing s of 1e-3 at gamma ~ 400, as in a long
+  // stress-controlled run; L_xy = d gamma / dt exactly.
+  std::vector<gdem::run::thermo_sample> all(2000);
+  std::mt19937_64 g(3);
+  std::normal_distribution<double> noise;
+  const double rate = 1e-3;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    auto& s = all[i];
+    s.time = 0.5 * double(i);
+    const double breath = 1.05 * (1 + 1e-3 * noise(g));
+    s.f = breath * gdem::mat3<double>::Identity();
+    s.f(0, 1) = breath * (400 + rate * s.time);
+  }
+  const auto shear = gdem::run::current_frame_shear(all);
+  REQUIRE(shear.size() == all.size());
+  CHECK(shear.front() == 0.0);
+  double worst = 0, worst_raw = 0;
+  for (std::size_t i = 1; i < all.size(); ++i) {
+    const double dt = all[i].time - all[i - 1].time;
+    worst = std::max(worst, std::abs((shear[i] - shear[i - 1]) / dt - rate));
+    worst_raw = std::max(worst_raw, std::abs((all[i].f(0, 1) - all[i - 1].f(0, 1)) / dt - rate));
+  }
+  CHECK(worst < 1e-5);    // (s_{i+1}/s_i) rate
+  CHECK(worst_raw > 0.1); // 400 (s_{i+1} - s_i)/dt
+
+  // With a stationary phi the run is certified steady from its start.
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    auto& s = all[i];
+    s.step = 10 * i;
+    s.phase = 1;
+    s.phi = 0.55 + 1e-3 * noise(g);
+    s.p = 1e-4;
+    s.sigma = s.p * gdem::mat3<double>::Identity();
+    s.sigma(0, 1) = s.sigma(1, 0) = -5e-5;
+    s.z = s.z2 = 4;
+  }
+  gdem::run::summary_options o;
+  o.watch = gdem::stress_controlled_signals;
+  const std::string text = gdem::run::summarise(all, gdem::io::json::make_object(), o).dump();
+  CHECK(text.find("\"steady_state_found\": true") != std::string::npos);
 }

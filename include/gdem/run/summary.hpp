@@ -1,11 +1,11 @@
 // gdem/run/summary.hpp — summary.json: the steady state of a run (docs/theory.md §§5 and 6).
 //
 // Steady window: gdem::steady_state_start on the series the ensemble leaves free (phi and the
-// slope of F_xy under imposed stress, p and sigma_xy at fixed volume and rate; drift between the
-// halves of the tail within two standard errors, with a blocking plateau, which needs halves of
-// a few hundred correlation times of the slowest watched series); if no start passes, the second
-// half of production is used and steady_state_found = false.
-// Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
+// shear rate, the slope of current_frame_shear, under imposed stress; p and sigma_xy at fixed
+// volume and rate; drift between the halves of the tail within two standard errors, with a blocking
+// plateau, which needs halves of a few hundred correlation times of the slowest watched series); if
+// no start passes, the second half of production is used and steady_state_found = false. Scalar
+// series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
 // (gdem::block_average; plateau_found says whether every such series reached a plateau).
 // Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -
 // t_start) (docs/theory.md §5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of averages; their
@@ -50,6 +50,17 @@ inline mat3<double> window_velocity_gradient(const thermo_sample& a, const therm
   return mat3<double>(g.log()) / dt;
 }
 
+/// The shear strain accumulated in the current configuration: g_0 = 0, g_{i+1} = g_i +
+/// (F_{i+1} F_i^-1)_xy, whose slope is each interval's L_xy. The slope of F_xy itself also
+/// carries F_xy times the relative change of F_yy: noise that grows with the strain.
+inline std::vector<double> current_frame_shear(const std::vector<thermo_sample>& all) {
+  std::vector<double> g;
+  g.reserve(all.size());
+  for (std::size_t i = 0; i < all.size(); ++i)
+    g.push_back(i == 0 ? 0.0 : g.back() + (all[i].f * all[i - 1].f.inverse())(0, 1));
+  return g;
+}
+
 namespace detail {
 
 using sample_getter = std::function<double(const thermo_sample&)>;
@@ -58,14 +69,14 @@ using rheology_getter = std::function<double(const rheology<double>&)>;
 /// The first sample of the steady window, if the watched series certify one.
 inline std::optional<std::size_t> steady_window_start(const std::vector<thermo_sample>& all,
                                                       const steady_signals& watch) {
-  std::vector<double> t, phi, fxy, p, sxy;
+  std::vector<double> t, phi, p, sxy;
   for (const auto& s : all) {
     t.push_back(s.time);
     phi.push_back(s.phi);
-    fxy.push_back(s.f(0, 1));
     p.push_back(s.p);
     sxy.push_back(s.sigma(0, 1));
   }
+  const std::vector<double> fxy = current_frame_shear(all);
   return steady_state_start(run_series<double>{t, phi, fxy, p, sxy}, watch);
 }
 

@@ -19,10 +19,11 @@
 // an exponential transient through at 3 relaxation times in the tests).
 // steady_state_start returns the first candidate start s = k * step_fraction * n (k = 0, 1, ...,
 // s <= max_discard_fraction * n) whose tail passes, or nullopt: the run is not (yet) steady.
-// Shear: the slope of F_xy(t) is the shear rate, and its drift between the halves is the drift of
-// the mean of the per-interval rates (F_{i+1} - F_i)/(t_{i+1} - t_i), so the same test is applied
-// to those rates (rate i, i.e. interval [t_i, t_{i+1}], maps back to sample i). F must be the
-// continuous deformation gradient (docs/theory.md §3), never a flipped cell tilt.
+// Shear: the slope of a shear strain g(t) is the shear rate, and its drift between the halves is
+// the drift of the mean of the per-interval rates (g_{i+1} - g_i)/(t_{i+1} - t_i), so the same
+// test is applied to those rates (rate i, i.e. interval [t_i, t_{i+1}], maps back to sample i).
+// g comes from the continuous deformation gradient F (docs/theory.md §3), never a flipped cell
+// tilt; at large strain F_xy itself is no such g (gdem::run::current_frame_shear).
 // The combined test for a run (phi and F_xy) returns the later of the two starts.
 // Which series a run's test watches is a property of its ensemble: those the ensemble leaves free
 // (steady_signals). A fixed-volume, fixed-rate ensemble imposes phi and F_xy, so it watches the
@@ -164,6 +165,8 @@ inline constexpr steady_signals pressure_rate_signals{true, false, false, true};
 inline constexpr steady_signals fixed_volume_signals{false, false, true, true};
 
 /// A run's series, sampled at the same times t; a series the signals do not watch may be empty.
+/// f_xy is a shear strain whose slope is the shear rate: F_xy at small strain, the current-frame
+/// shear of gdem::run::current_frame_shear at any strain.
 template <scalar T = double>
 struct run_series {
   std::span<const T> t, phi, f_xy, pressure, shear_stress;
