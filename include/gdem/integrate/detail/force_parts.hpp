@@ -141,7 +141,7 @@ public:
   /// Threads read other parts' positions and velocities in the force pass, so the lines the
   /// drift and the kick then write are often shared with another core: fetching them for
   /// writing ahead (PREFETCHW, detail::sweep) lets the stores proceed without waiting for each
-  /// invalidation (docs/performance.md, "What made it fast").
+  /// invalidation (docs/performance.md, "The design of the step").
   [[nodiscard]] bool threads_share_lines() const noexcept {
     return chunk_.size() > 1 && detail::has_prefetchw();
   }
@@ -260,11 +260,7 @@ public:
   template <class Pass, class Kick>
   pair_totals<T> run(int nt, bool zeroed, bool ordered, bool kick, vec3<T>* f, vec3<T>* tq,
                      step_timings* timings, Pass&& pass, Kick&& kick_part) {
-    const std::size_t parts = chunk_.size() - 1;
-    const std::uint64_t e0 = (claim_epoch_ += 2) - 1;
-    chunk_tot_.assign(parts, pair_totals<T>{});
-    busy_.assign(static_cast<std::size_t>(nt), -1.0); // -1: not in the team
-    ran_.assign(static_cast<std::size_t>(nt), 0);
+    const std::uint64_t e0 = begin_run(nt);
     std::size_t team_size = 1;
 #if defined(_OPENMP)
 #pragma omp parallel num_threads(nt)
@@ -283,24 +279,8 @@ public:
           [&](std::size_t a, bool own) {
             const auto t_start = timings ? std::chrono::steady_clock::now()
                                          : std::chrono::steady_clock::time_point{};
-            const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
-            if (!zeroed)
-              for (std::size_t i = i0; i < i1; ++i) {
-                f[i].setZero();
-                tq[i].setZero();
-              }
-            for (std::size_t b = 0; b < parts; ++b)
-              defer_[a * parts + b].clear();
-            const std::size_t top = own && ordered ? block_end : a + 1;
-            pass(t, i0, i1, chunk_[top], &defer_[a * parts], chunk_tot_[a]);
-            if (kick && ordered) // the parts whose last source was a, in [a, top): complete
-              for (std::size_t q = kick_start_[a]; q < kick_start_[a + 1]; ++q) {
-                const std::size_t c = kick_parts_[q];
-                if (c < top) {
-                  kick_part(c, chunk_[c], chunk_[c + 1]);
-                  kicked_[c] = e0;
-                }
-              }
+            pass_part(a, own && ordered ? block_end : a + 1, e0, zeroed, ordered && kick, f, tq, t,
+                      pass, kick_part);
             if (timings)
               busy +=
                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -310,41 +290,95 @@ public:
 #if defined(_OPENMP)
 #pragma omp barrier
 #endif
-      share_parts(t, team, e0 + 1, [&](std::size_t b) {
-        if (kicked_[b] == e0) // complete in the first phase: nothing was deferred to it
-          return;
-        for (std::size_t a = parts; a-- > 0;)
-          for (const deferred_force<T>& d : defer_[a * parts + b]) {
-            f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
-            tq[d.j] += vec3<T>(d.tx, d.ty, d.tz);
-          }
-        if (kick)
-          kick_part(b, chunk_[b], chunk_[b + 1]);
-      });
+      share_parts(t, team, e0 + 1,
+                  [&](std::size_t b) { complete_part(b, e0, kick, f, tq, kick_part); });
     }
-    if (team_size > 1 && parts >= team_size) {
+    if (team_size > 1 && chunk_.size() - 1 >= team_size) {
       ran_.resize(team_size);
-      detail::adapt_blocks(own_, share_, ran_, parts);
+      detail::adapt_blocks(own_, share_, ran_, chunk_.size() - 1);
     }
+    const pair_totals<T> tot = part_totals();
+    if (timings)
+      note_timings(*timings, tot);
+    return tot;
+  }
+
+private:
+  /// A new pair of claim epochs for run's two phases (the first returned) and cleared per-part
+  /// sums and per-thread counters for a team of at most nt.
+  std::uint64_t begin_run(int nt) {
+    const std::uint64_t e0 = (claim_epoch_ += 2) - 1;
+    chunk_tot_.assign(chunk_.size() - 1, pair_totals<T>{});
+    busy_.assign(static_cast<std::size_t>(nt), -1.0); // -1: not in the team
+    ran_.assign(static_cast<std::size_t>(nt), 0);
+    return e0;
+  }
+
+  /// run's first phase for part a, run by thread t: the force pass over its rows, writing
+  /// directly into the parts [a, top), then the kick of the parts in [a, top) whose last source
+  /// is a (complete now) when `kick` (which needs ordered rows).
+  template <class Pass, class Kick>
+  void pass_part(std::size_t a, std::size_t top, std::uint64_t e0, bool zeroed, bool kick,
+                 vec3<T>* f, vec3<T>* tq, std::size_t t, Pass& pass, Kick& kick_part) {
+    const std::size_t parts = chunk_.size() - 1;
+    const std::size_t i0 = chunk_[a], i1 = chunk_[a + 1];
+    if (!zeroed)
+      for (std::size_t i = i0; i < i1; ++i) {
+        f[i].setZero();
+        tq[i].setZero();
+      }
+    for (std::size_t b = 0; b < parts; ++b)
+      defer_[a * parts + b].clear();
+    pass(t, i0, i1, chunk_[top], &defer_[a * parts], chunk_tot_[a]);
+    if (kick)
+      for (std::size_t q = kick_start_[a]; q < kick_start_[a + 1]; ++q) {
+        const std::size_t c = kick_parts_[q];
+        if (c < top) {
+          kick_part(c, chunk_[c], chunk_[c + 1]);
+          kicked_[c] = e0;
+        }
+      }
+  }
+
+  /// run's second phase for part b: its deferred forces in descending order of source part,
+  /// then its kick (unless the first phase kicked it: then nothing was deferred to it).
+  template <class Kick>
+  void complete_part(std::size_t b, std::uint64_t e0, bool kick, vec3<T>* f, vec3<T>* tq,
+                     Kick& kick_part) {
+    if (kicked_[b] == e0)
+      return;
+    const std::size_t parts = chunk_.size() - 1;
+    for (std::size_t a = parts; a-- > 0;)
+      for (const deferred_force<T>& d : defer_[a * parts + b]) {
+        f[d.j] += vec3<T>(d.fx, d.fy, d.fz);
+        tq[d.j] += vec3<T>(d.tx, d.ty, d.tz);
+      }
+    if (kick)
+      kick_part(b, chunk_[b], chunk_[b + 1]);
+  }
+
+  /// The parts' pair sums, added in part order.
+  [[nodiscard]] pair_totals<T> part_totals() const {
     pair_totals<T> tot;
     for (const auto& x : chunk_tot_) {
       tot.virial += x.virial;
       tot.touching += x.touching;
       tot.bearing += x.bearing;
     }
-    if (timings) {
-      const double slowest = *std::max_element(busy_.begin(), busy_.end());
-      for (const double x : busy_)
-        if (x >= 0)
-          timings->force_wait += slowest - x;
-      timings->parted_contacts += tot.touching;
-      for (const auto& d : defer_)
-        timings->deferred_contacts += d.size();
-    }
     return tot;
   }
 
-private:
+  /// The thread statistics of the last run into `timings`.
+  void note_timings(step_timings& timings, const pair_totals<T>& tot) const {
+    const double slowest = *std::max_element(busy_.begin(), busy_.end());
+    for (const double x : busy_)
+      if (x >= 0)
+        timings.force_wait += slowest - x;
+    timings.parted_contacts += tot.touching;
+    for (const auto& d : defer_)
+      timings.deferred_contacts += d.size();
+  }
+
   /// First particle of part t of nt: the smallest i with rows_before(i) + i >= t (pairs + n) /
   /// nt, so that each part gets about the same number of list pairs plus particles (an even
   /// split by particle count would give the first part the periodic-wrap pairs of a spatially
