@@ -19,8 +19,8 @@
 //
 // The parts of the step live in integrate/detail/: particle_pass (steps 4-5 and 8 over a particle
 // range), force_kernel (step 7 over a row range), force_parts (the threads), pair_state (the list
-// with its histories), spatial_sort and continuation (what a checkpoint keeps for an exact
-// restart).
+// with its histories), spatial_sort, continuation (what a checkpoint keeps for an exact restart)
+// and contact_scan (the sampling and energy passes).
 #pragma once
 
 #include "gdem/contact/concepts.hpp"
@@ -32,6 +32,7 @@
 #include "gdem/core/state_record.hpp"
 #include "gdem/detail/timing.hpp"
 #include "gdem/ensemble/concepts.hpp"
+#include "gdem/integrate/detail/contact_scan.hpp"
 #include "gdem/integrate/detail/continuation.hpp"
 #include "gdem/integrate/detail/force_kernel.hpp"
 #include "gdem/integrate/detail/force_parts.hpp"
@@ -182,37 +183,15 @@ public:
   void compute_forces() { compute_forces(opt_.dt); }
   void compute_forces(T history_dt) { compute_forces(history_dt, nullptr); }
 
-public:
-  /// One touching pair as seen by a sampling pass.
-  struct contact_sample {
-    std::uint32_t i, j;
-    vec3<T> normal; ///< unit normal from j to i
-    vec3<T> branch; ///< r_ij (minimum image)
-    T normal_force; ///< F_n, damping included (> 0: force bearing)
-  };
+  /// One touching pair as seen by a sampling pass (normal from j to i, branch r_ij, F_n).
+  using contact_sample = detail::contact_sample<T>;
 
   /// A cheap pass over the pair list for sampling steps (fabric, coordination): every touching
   /// pair with its normal and normal force, evaluated at the current velocities on copies of the
   /// histories (nothing in the simulation changes).
   void sample_contacts(std::vector<contact_sample>& out) const {
-    out.clear();
-    const mat3<T> l = ens_.velocity_gradient();
-    const auto& hist = pairs_.history().values();
-    const pair_vector& pairs = pairs_.pairs();
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const std::uint32_t i = pairs[k].i, j = pairs[k].j;
-      const vec3<T> r = cell_.min_image(p_.s[i], p_.s[j]);
-      const T rsum = interaction_distance(i, j);
-      const T d2 = r.squaredNorm();
-      if (d2 >= rsum * rsum)
-        continue;
-      const T dist = std::sqrt(d2);
-      const contact_geometry<T> g =
-          detail::pair_geometry<Law::needs_spin, T>(p_, i, j, r, dist, l, true);
-      auto h = hist[k];
-      const contact_result<T> c = law_.evaluate(g, h, T(0));
-      out.push_back({i, j, g.n, r, c.normal_force});
-    }
+    detail::sample_contacts(law_, p_, cell_, ens_.velocity_gradient(), pairs_.pairs(),
+                            pairs_.history(), out);
   }
 
   // ---- observables ------------------------------------------------------------------------------
@@ -297,23 +276,7 @@ public:
   }
   /// Elastic energy stored in the contacts (current positions and histories).
   [[nodiscard]] T potential_energy() const {
-    T e = 0;
-    const auto& hist = pairs_.history().values();
-    const pair_vector& pairs = pairs_.pairs();
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const std::uint32_t i = pairs[k].i, j = pairs[k].j;
-      const vec3<T> r = cell_.min_image(p_.s[i], p_.s[j]);
-      const T dist = r.norm();
-      if (dist >= interaction_distance(i, j))
-        continue;
-      const contact_geometry<T> g =
-          detail::pair_geometry<Law::needs_spin, T>(p_, i, j, r, dist, mat3<T>::Zero(), false);
-      if constexpr (Law::has_history)
-        e += law_.energy(g, hist[k]);
-      else
-        e += law_.energy(g, contact_history<Law>::zero());
-    }
-    return e;
+    return detail::contact_energy(law_, p_, cell_, pairs_.pairs(), pairs_.history());
   }
   /// Total energy of the particles (kinetic + rotational + elastic).
   [[nodiscard]] T energy() const {
@@ -496,14 +459,6 @@ private:
   }
 
   void plan_parts() { parts_.plan(pairs_.pairs(), pairs_.rows(), p_.size()); }
-
-  /// The distance within which the pair (i, j) interacts under the law's rule.
-  [[nodiscard]] T interaction_distance(std::uint32_t i, std::uint32_t j) const {
-    T d = p_.radius[i] + p_.radius[j];
-    if constexpr (reaches_beyond_contact<Law>)
-      d += law_.reach_beyond_contact();
-    return d;
-  }
 
   void validate() {
     const std::size_t n = p_.size();
