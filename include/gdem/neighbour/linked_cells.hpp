@@ -71,7 +71,7 @@ private:
         // Every candidate of the bin pair is written and the count advances by the test (no
         // branch; room for all of them, then one shrink). The arithmetic is that of
         // min_image_reduced_wrapped and to_real_fast, with i's position loaded once
-        // (docs/performance.md item 18).
+        // (docs/performance.md, "Lists").
         const std::size_t base = out.size();
         out.resize(base + std::size_t(a1 - a0) * (b1 - b0));
         index_pair* dst = out.data() + base;

@@ -169,7 +169,7 @@ private:
     // by first index (start_: its rows), so each row's particle is loaded once. About half the
     // outer pairs are kept, unpredictably: every index is written and the count advances by the
     // test (no branch). Both: 0.4 of the time of a per-pair loop with push_back behind a branch
-    // (docs/performance.md item 18). The arithmetic is that of min_image_reduced_wrapped and
+    // (docs/performance.md, "Lists"). The arithmetic is that of min_image_reduced_wrapped and
     // to_real_fast.
     // A cutoff above twice the largest radius is a contact law's reach beyond contact.
     const T beyond = std::max(T(0), cutoff - T(2) * p.max_radius());

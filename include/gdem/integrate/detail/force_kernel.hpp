@@ -108,7 +108,7 @@ public:
   static constexpr std::size_t batch_size = 64;
   static constexpr std::size_t prefetch_ahead = 16; ///< pairs ahead for the position prefetch
   /// Prefetch partners' records when the arrays the kernel gathers from exceed this size
-  /// (docs/performance.md, "What made it fast").
+  /// (docs/performance.md, "The design of the step").
   static constexpr std::size_t prefetch_bytes = std::size_t(3) << 20;
 
   struct batch {
