@@ -35,9 +35,11 @@ namespace detail {
 
 /// Group `pairs` by first index (n particles) with a stable counting sort through `scratch`
 /// (`fill` is workspace); afterwards row i is pairs[row[i], row[i + 1]). Returns true if the
-/// pairs were grouped already (then they are left as they are).
-inline bool group_by_first(pair_vector& pairs, std::size_t n, pair_vector& scratch,
-                           std::vector<std::size_t>& row, std::vector<std::size_t>& fill) {
+/// pairs were grouped already (then they are left as they are). Index: the row starts' type
+/// (32 bits hold every list the force pass can index).
+template <class Index>
+bool group_by_first(pair_vector& pairs, std::size_t n, pair_vector& scratch,
+                    std::vector<Index>& row, std::vector<Index>& fill) {
   row.assign(n + 1, 0);
   unsigned grouped = 1; // counted and checked in one pass
   std::uint32_t previous = 0;

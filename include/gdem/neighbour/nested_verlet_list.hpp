@@ -183,7 +183,7 @@ private:
       std::size_t kept = 0;
       for (std::size_t k = k0; k < k1;) {
         const std::uint32_t i = src[k].i;
-        const std::size_t e = std::min(k1, start_[i + 1]);
+        const std::size_t e = std::min(k1, std::size_t(start_[i + 1]));
         const T sx = s[i][0], sy = s[i][1], sz = s[i][2], ri = rad[i];
         for (; k < e; ++k) {
           const std::uint32_t j = src[k].j;
@@ -214,7 +214,7 @@ private:
   std::vector<std::uint32_t> inner_idx_, previous_idx_, slots_;
   bool slots_valid_ = false;
   unsigned threads_ = 1;
-  std::vector<std::size_t> start_, fill_;
+  std::vector<std::uint32_t> start_, fill_;
   std::size_t rebuilds_ = 0, inner_rebuilds_ = 0;
 };
 

@@ -57,7 +57,7 @@ struct kernel_view {
   const vec3<T>* w;
   const T* mass;
   const index_pair* pairs;
-  const std::size_t* row;
+  const std::uint32_t* row;
   typename Law::history_type* history;
   std::uint8_t* touched;
   const std::uint32_t* part_of; ///< particle -> force part (read for deferred forces only)

@@ -158,7 +158,7 @@ public:
   /// threads can share the parts as they come free and a slower core takes fewer of them. P,
   /// and so the result, does not depend on the thread count while threads <= min(32, n / 625).
   /// `row` is the row index of `pairs` (grouped by first index).
-  void plan(const pair_vector& pairs, const std::vector<std::size_t>& row, std::size_t n) {
+  void plan(const pair_vector& pairs, const std::vector<std::uint32_t>& row, std::size_t n) {
     const std::size_t nt = static_cast<std::size_t>(threads_for(pairs.size()));
     if (nt <= 1) {
       chunk_.clear();
@@ -383,11 +383,11 @@ private:
   /// nt, so that each part gets about the same number of list pairs plus particles (an even
   /// split by particle count would give the first part the periodic-wrap pairs of a spatially
   /// sorted list).
-  [[nodiscard]] static std::size_t work_split(const std::vector<std::size_t>& row, std::size_t n,
+  [[nodiscard]] static std::size_t work_split(const std::vector<std::uint32_t>& row, std::size_t n,
                                               std::size_t t, std::size_t nt) noexcept {
     if (t >= nt)
       return n;
-    const std::size_t target = (row[n] + n) * t / nt;
+    const std::size_t target = (std::size_t(row[n]) + n) * t / nt;
     std::size_t lo = 0, hi = n;
     while (lo < hi) {
       const std::size_t mid = lo + (hi - lo) / 2;

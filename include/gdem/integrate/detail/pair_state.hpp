@@ -52,7 +52,7 @@ public:
 
   [[nodiscard]] const pair_vector& pairs() const noexcept { return pairs_; }
   [[nodiscard]] const contact_history<Law>& history() const noexcept { return history_; }
-  [[nodiscard]] const std::vector<std::size_t>& rows() const noexcept { return row_; }
+  [[nodiscard]] const std::vector<std::uint32_t>& rows() const noexcept { return row_; }
   /// Every list pair has i < j (a particle's rows come last).
   [[nodiscard]] bool rows_ordered() const noexcept { return rows_ordered_; }
   [[nodiscard]] history_type* history_data() noexcept { return history_.values().data(); }
@@ -224,7 +224,7 @@ private:
 
   pair_vector pairs_, scratch_pairs_;
   contact_history<Law> history_;
-  std::vector<std::size_t> row_, fill_;
+  std::vector<std::uint32_t> row_, fill_;
   /// Per pair of pairs_: 1 if it touched at its last evaluation. 0 implies a zero history (the
   /// force kernel keeps this; sync_touched() rebuilds it from the histories after they change).
   std::vector<std::uint8_t> touched_, touched_scratch_;
