@@ -169,7 +169,7 @@ private:
     // by first index (start_: its rows), so each row's particle is loaded once. About half the
     // outer pairs are kept, unpredictably: every index is written and the count advances by the
     // test (no branch). Both: 0.4 of the time of a per-pair loop with push_back behind a branch
-    // (docs/performance.md item 18). The arithmetic is that of min_image_reduced_wrapped and
+    // (docs/performance.md, "Lists"). The arithmetic is that of min_image_reduced_wrapped and
     // to_real_fast.
     // A cutoff above twice the largest radius is a contact law's reach beyond contact.
     const T beyond = std::max(T(0), cutoff - T(2) * p.max_radius());
@@ -183,7 +183,7 @@ private:
       std::size_t kept = 0;
       for (std::size_t k = k0; k < k1;) {
         const std::uint32_t i = src[k].i;
-        const std::size_t e = std::min(k1, start_[i + 1]);
+        const std::size_t e = std::min(k1, std::size_t(start_[i + 1]));
         const T sx = s[i][0], sy = s[i][1], sz = s[i][2], ri = rad[i];
         for (; k < e; ++k) {
           const std::uint32_t j = src[k].j;
@@ -214,7 +214,7 @@ private:
   std::vector<std::uint32_t> inner_idx_, previous_idx_, slots_;
   bool slots_valid_ = false;
   unsigned threads_ = 1;
-  std::vector<std::size_t> start_, fill_;
+  std::vector<std::uint32_t> start_, fill_;
   std::size_t rebuilds_ = 0, inner_rebuilds_ = 0;
 };
 
