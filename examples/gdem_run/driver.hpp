@@ -21,6 +21,7 @@
 #include <gdem/io/json.hpp>
 #include <gdem/io/lammps_data.hpp>
 #include <gdem/io/lammps_dump.hpp>
+#include <gdem/run/protocol.hpp>
 #include <gdem/run/summary.hpp>
 #include <gdem/run/thermo.hpp>
 
@@ -29,7 +30,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <map>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -221,8 +221,7 @@ struct run_context {
   bool exact_resume = false;         ///< resumed from a continuation block (bitwise)
   /// The stress preparation's jammed test: its last samples (kept by checkpoints).
   std::deque<sample> jam_window;
-  std::size_t jam_window_size = 0; ///< 0: no jammed test running
-  gdem::io::dump_writer dump;      ///< dump.lammpstrj (run.dump_every > 0)
+  gdem::io::dump_writer dump; ///< dump.lammpstrj (run.dump_every > 0)
 
   run_context(const config& c, const setup& s, gdem::io::json& m)
       : cfg(c), su(s), meta(m), prog(c.progress) {}
@@ -343,37 +342,7 @@ struct run_context {
     if (cfg.dump_contacts)
       gdem::io::write_atomically(
           out(("contacts." + std::to_string(global_step) + ".lammpstrj").c_str()).string(),
-          gdem::io::lammps_contact_frame(contact_network(sim), sim.cell(), global_step));
-  }
-
-  /// Every touching pair with its force on the first particle split into normal and tangential
-  /// parts: the law evaluated on the pair as the sampling pass sees it, with the pair's spring.
-  template <class Sim>
-  static std::vector<gdem::io::contact_force<T>> contact_network(const Sim& sim) {
-    using Law = typename Sim::law_type;
-    std::vector<typename Sim::contact_sample> raw;
-    sim.sample_contacts(raw);
-    const auto& p = sim.state();
-    std::map<std::pair<gdem::particle_id, gdem::particle_id>, typename Law::history_type> springs;
-    if constexpr (Law::has_history)
-      for (const auto& h : sim.contact_histories())
-        springs.emplace(std::pair{h.a, h.b}, h.h);
-    const gdem::mat3<T> l = sim.ensemble().velocity_gradient();
-    std::vector<gdem::io::contact_force<T>> out;
-    out.reserve(raw.size());
-    for (const auto& c : raw) {
-      const gdem::particle_id a = p.id[c.i], b = p.id[c.j];
-      auto h = gdem::contact_history<Law>::zero();
-      if (const auto it = springs.find(a < b ? std::pair{a, b} : std::pair{b, a});
-          it != springs.end())
-        h = a < b ? it->second : Law::reversed(it->second);
-      const auto g = gdem::detail::pair_geometry<Law::needs_spin, T>(p, c.i, c.j, c.branch,
-                                                                     c.branch.norm(), l, true);
-      const gdem::contact_result<T> r = sim.law().evaluate(g, h, T(0));
-      const gdem::vec3<T> fn = r.force_i.dot(c.normal) * c.normal;
-      out.push_back({a, b, c.branch, fn, gdem::vec3<T>(r.force_i - fn)});
-    }
-    return out;
+          gdem::io::lammps_contact_frame(gdem::io::contact_forces(sim), sim.cell(), global_step));
   }
 
   /// Keep the state as the last good one, and write state_checkpoint.txt at the first sample at
@@ -454,8 +423,9 @@ struct run_context {
     good = capture_state(sim);
   }
 
+  /// A thermo.csv row of the current state (refused when not finite).
   template <class Sim>
-  sample record(const Sim& sim, int phase_id, bool runaway_checks = false) {
+  sample measure(const Sim& sim, int phase_id, bool runaway_checks = false) {
     sample s = gdem::run::observe_thermo(sim, su.mean_diameter, cfg.density);
     if (phase_id == 1) {
       gdem::run::observe_microstructure(sim, s);
@@ -470,13 +440,27 @@ struct run_context {
                         std::to_string(global_step));
     if (runaway_checks)
       check_runaway(s); // before remember(): the last good state stays the previous sample
-    if (phase_id == 0 && jam_window_size > 0) { // before remember(): checkpoints keep it
-      jam_window.push_back(s);
-      if (jam_window.size() > jam_window_size)
-        jam_window.pop_front();
-    }
+    return s;
+  }
+
+  /// measure(), then the state kept as the last good one.
+  template <class Sim>
+  sample record(const Sim& sim, int phase_id, bool runaway_checks = false) {
+    const sample s = measure(sim, phase_id, runaway_checks);
     remember(sim);
     return s;
+  }
+
+  /// The per-step bookkeeping of a preparation protocol's step k (after_step of
+  /// gdem/run/protocol.hpp): the last good state at a sample, progress, dump frame, signals.
+  template <class Sim>
+  void prepared_step(const Sim& sim, std::uint64_t k, const sample* s, bool done) {
+    if (s) {
+      remember(sim);
+      prog.update(k, s->phi, s->inertial, s->mu1, done);
+    }
+    snapshot(sim);
+    poll(sim);
   }
 
   /// Runaway flow and dilation checks (stress-controlled production only).
@@ -573,28 +557,6 @@ void produce(Sim& sim, run_context& ctx, bool stress_controlled, bool resumed = 
   ctx.prog.end();
 }
 
-/// Jammed: over the last `window` samples, mean p within 5% of p_ext, phi drifting by less than
-/// 2e-3 (relative) between the window's halves, and velocity fluctuations below 0.1 sqrt(p/rho).
-inline bool jammed(const std::deque<sample>& s, std::size_t window, T p_ext, T density,
-                   std::size_t n, T mean_mass) {
-  if (s.size() < window)
-    return false;
-  const std::size_t a = s.size() - window, m = a + window / 2;
-  T p = 0, phi1 = 0, phi2 = 0, ek = 0;
-  for (std::size_t k = a; k < s.size(); ++k) {
-    p += s[k].p;
-    ek += s[k].e_kin;
-    (k < m ? phi1 : phi2) += s[k].phi;
-  }
-  p /= T(window);
-  ek /= T(window);
-  phi1 /= T(m - a);
-  phi2 /= T(s.size() - m);
-  const T v_rms = std::sqrt(2 * ek / (T(n) * mean_mass));
-  return std::abs(p / p_ext - 1) < 0.05 && std::abs(phi2 / phi1 - 1) < 2e-3 &&
-         v_rms < 0.1 * std::sqrt(p_ext / density);
-}
-
 /// Stress-controlled ensembles (constant_stress, per_component_stress, pressure_shear_rate).
 template <class Law, class Ensemble, class Neighbour>
 void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
@@ -615,25 +577,30 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
   if (in_preparation) {
     ctx.phase = "preparation";
     ctx.prog.begin("compress", c.preparation_max_steps);
-    const std::size_t window = std::max<std::size_t>(20, 4000 / c.sample_every);
-    ctx.jam_window_size = window; // record() keeps the window (an exact resume restores it)
-    const std::deque<sample>& prep = ctx.jam_window;
-    bool done = false;
-    std::uint64_t k = ctx.phase_steps;
-    while (k < c.preparation_max_steps && !done) {
-      sim.step();
-      ++ctx.global_step;
-      ctx.phase_steps = ++k;
-      if (k % c.sample_every == 0) {
-        ctx.record(sim, 0);
-        done = jammed(prep, window, c.pressure, c.density, sim.state().size(), ctx.su.mean_mass);
-        ctx.prog.update(k, prep.back().phi, prep.back().inertial, prep.back().mu1, done);
-      }
-      ctx.snapshot(sim);
-      ctx.poll(sim);
-    }
+    const gdem::run::jammed_test test{.window = std::max<std::size_t>(20, 4000 / c.sample_every),
+                                      .p_ext = c.pressure,
+                                      .density = c.density,
+                                      .particles = sim.state().size(),
+                                      .mean_mass = ctx.su.mean_mass};
+    const std::uint64_t g0 = ctx.global_step - ctx.phase_steps;
+    auto at = [&](std::uint64_t k) {
+      ctx.global_step = g0 + k;
+      ctx.phase_steps = k;
+    };
+    // The window is ctx's: checkpoints keep it and an exact resume restores it.
+    const gdem::run::preparation_outcome r = gdem::run::compress_until_jammed(
+        sim, ctx.jam_window, test, ctx.phase_steps, c.preparation_max_steps, c.sample_every,
+        [&](const auto& s, std::uint64_t k) {
+          at(k);
+          return ctx.measure(s, 0);
+        },
+        [&](const auto& s, std::uint64_t k, const sample* x, bool jam) {
+          at(k);
+          ctx.prepared_step(s, k, x, jam);
+        });
+    const std::uint64_t k = r.steps;
+    const bool done = r.jammed;
     ctx.prog.end();
-    ctx.jam_window_size = 0;
     ctx.jam_window.clear();
     ctx.meta["preparation_result"]["steps"] = k;
     ctx.meta["preparation_result"]["jammed"] = done;
@@ -674,10 +641,9 @@ void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
     k0 = ck->phase->steps;
     n_comp = ck->phase->target;
   } else {
-    n_comp = static_cast<std::uint64_t>(
-        std::ceil(std::log(target / phi_start) / (3 * c.compression_rate * dt)));
+    n_comp = gdem::run::compression_steps(phi_start, target, T(c.compression_rate), dt);
   }
-  const T rate = k0 < n_comp ? std::log(target / phi_start) / (3 * T(n_comp - k0) * dt) : T(0);
+  const T rate = gdem::run::compression_rate(phi_start, target, n_comp, k0, dt);
   gdem::simulation prep(ctx.su.particles, ctx.su.cell, law,
                         gdem::imposed_rate<T>(-rate * gdem::mat3<T>::Identity()), nb,
                         ctx.step_opts());
@@ -689,19 +655,21 @@ void run_volume(run_context& ctx, const Law& law, const Neighbour& nb) {
     ctx.remember(prep);
   const std::uint64_t n_relax = 5000;
   ctx.prog.begin("compress", n_comp + n_relax);
-  for (std::uint64_t k = k0 + 1; k <= n_comp + n_relax; ++k) {
-    if (k == n_comp + 1)
-      prep.ensemble().set_velocity_gradient(gdem::mat3<T>::Zero());
-    prep.step();
-    ++ctx.global_step;
+  const std::uint64_t g0 = ctx.global_step - k0;
+  auto at = [&](std::uint64_t k) {
+    ctx.global_step = g0 + k;
     ctx.phase_steps = k;
-    if (k % c.sample_every == 0) {
-      const sample s = ctx.record(prep, 0);
-      ctx.prog.update(k, s.phi, s.inertial, s.mu1);
-    }
-    ctx.snapshot(prep);
-    ctx.poll(prep);
-  }
+  };
+  gdem::run::compress_and_relax(
+      prep, k0, n_comp, n_relax, c.sample_every,
+      [&](const auto& s, std::uint64_t k) {
+        at(k);
+        return ctx.measure(s, 0);
+      },
+      [&](const auto& s, std::uint64_t k, const sample* x, bool) {
+        at(k);
+        ctx.prepared_step(s, k, x, false);
+      });
   ctx.prog.end();
   ctx.meta["preparation_result"]["steps"] = n_comp + n_relax;
   ctx.meta["preparation_result"]["compression_rate"] = rate;

@@ -23,14 +23,18 @@
 //   image), the normal and tangential parts of the contact force on particle 1 (damping included).
 #pragma once
 
+#include "gdem/contact/history.hpp"
 #include "gdem/core/cell.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/integrate/detail/force_kernel.hpp"
 #include "gdem/io/files.hpp"
 
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gdem::io {
@@ -76,6 +80,39 @@ struct contact_force {
   vec3<T> normal_force = vec3<T>::Zero();     ///< normal part of the force on a
   vec3<T> tangential_force = vec3<T>::Zero(); ///< tangential part of the force on a
 };
+
+/// Every touching pair of `sim` (simulation::sample_contacts) with its force on the first
+/// particle split into normal and tangential parts: the law evaluated on the pair as the
+/// sampling pass sees it (affine velocity included), with the pair's history and without
+/// advancing it. O(K log K) for K touching pairs.
+template <class Sim>
+std::vector<contact_force<typename Sim::scalar_type>> contact_forces(const Sim& sim) {
+  using T = typename Sim::scalar_type;
+  using Law = typename Sim::law_type;
+  std::vector<typename Sim::contact_sample> raw;
+  sim.sample_contacts(raw);
+  const auto& p = sim.state();
+  std::map<std::pair<particle_id, particle_id>, typename Law::history_type> springs;
+  if constexpr (Law::has_history)
+    for (const auto& h : sim.contact_histories())
+      springs.emplace(std::pair{h.a, h.b}, h.h);
+  const mat3<T> l = sim.ensemble().velocity_gradient();
+  std::vector<contact_force<T>> out;
+  out.reserve(raw.size());
+  for (const auto& c : raw) {
+    const particle_id a = p.id[c.i], b = p.id[c.j];
+    auto h = contact_history<Law>::zero();
+    if (const auto it = springs.find(a < b ? std::pair{a, b} : std::pair{b, a});
+        it != springs.end())
+      h = a < b ? it->second : Law::reversed(it->second);
+    const auto g = gdem::detail::pair_geometry<Law::needs_spin, T>(p, c.i, c.j, c.branch,
+                                                                   c.branch.norm(), l, true);
+    const contact_result<T> r = sim.law().evaluate(g, h, T(0));
+    const vec3<T> fn = r.force_i.dot(c.normal) * c.normal;
+    out.push_back({a, b, c.branch, fn, vec3<T>(r.force_i - fn)});
+  }
+  return out;
+}
 
 /// The contact-network frame of `contacts` in `cell` at `step`, as text (LAMMPS dump local).
 template <scalar T>
