@@ -10,9 +10,12 @@
 #include <doctest/doctest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -419,4 +422,50 @@ TEST_CASE("a version-1 checkpoint is still read, and a malformed section is refu
   std::string extra = v2;
   extra.insert(extra.find('\n', extra.find("particles ")), " 5");
   refused(extra, "expected 'particles <N>'");
+}
+
+TEST_CASE("subnormal, signed-zero and huge numbers survive a checkpoint round trip bitwise") {
+  const double tiny = std::numeric_limits<double>::denorm_min(), big = 1e308;
+  const double sub = 2.2250738585072009e-308; // the largest subnormal
+  gdem::particles<T> p;
+  p.add_with_mass(vec3(tiny, -0.0, 0.5), 1.0, 1.0, vec3(sub, -0.0, big), vec3(-big, 0.0, -tiny));
+  p.add_with_mass(vec3(0.25, sub, 0.0), 1.0, big, vec3(-sub, tiny, 0.0), vec3(-0.0, 3 * tiny, 1.0));
+  mat3 h;
+  h << 10, tiny, -0.0, 0, 10, -sub, 0, 0, 10;
+  gdem::io::checkpoint<T> ck{p, gdem::triclinic_cell<T>(h), sub, 7};
+  ck.cell_momentum = mat3(mat3::Zero());
+  (*ck.cell_momentum)(0, 1) = -0.0;
+  (*ck.cell_momentum)(1, 1) = -big;
+  ck.contacts.push_back({0, 1, vec3(tiny, -0.0, -big)});
+  temp_file f("extreme.txt");
+  gdem::io::write_checkpoint(f.path, ck);
+  const auto back = gdem::io::read_checkpoint<T>(f.path);
+  // Bits, not values: -0.0 == 0.0 would hide a lost sign.
+  auto same = [](const auto& a, const auto& b) {
+    return std::memcmp(static_cast<const void*>(&a), static_cast<const void*>(&b), sizeof a) == 0;
+  };
+  REQUIRE(back.p.size() == 2);
+  for (std::size_t i = 0; i < 2; ++i) {
+    CAPTURE(i);
+    CHECK(same(back.p.s[i], p.s[i]));
+    CHECK(same(back.p.v[i], p.v[i]));
+    CHECK(same(back.p.w[i], p.w[i]));
+    CHECK(same(back.p.mass[i], p.mass[i]));
+  }
+  CHECK(std::signbit(back.p.s[0][1]));
+  CHECK(back.p.v[0][0] == sub);
+  CHECK(back.p.s[0][0] == tiny);
+  CHECK(same(back.time, ck.time));
+  CHECK(same(back.cell.h(), ck.cell.h()));
+  REQUIRE(back.cell_momentum.has_value());
+  CHECK(same(*back.cell_momentum, *ck.cell_momentum));
+  REQUIRE(back.contacts.size() == 1);
+  CHECK(same(back.contacts[0].h, ck.contacts[0].h));
+  // Written by hand: a leading '+' is read, a value out of range is refused.
+  std::string text = slurp(f.path);
+  const std::size_t at = text.find("time ") + 5;
+  put(f.path, text.substr(0, at) + "+" + text.substr(at));
+  CHECK(gdem::io::read_checkpoint<T>(f.path).time == sub);
+  refused(f.path, text.substr(0, at) + "1e309 step 7" + text.substr(text.find('\n', at)),
+          at_line(2) + "expected 'time <t> step <n>'");
 }

@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -44,6 +45,9 @@ TEST_CASE("a LAMMPS data file written by gdem reads back bitwise") {
   c.reset(h);
   for (std::size_t i = 0; i < p.size(); ++i)
     p.w[i] = vec3(0.1 * double(i), -0.3, 1.0 / double(i + 1));
+  // Subnormal, signed-zero and huge velocities (read with from_chars) come back too.
+  p.v[0] = vec3(std::numeric_limits<double>::denorm_min(), -0.0, 1e308);
+  p.w[1] = vec3(-2.2250738585072009e-308, -1e308, -0.0);
   std::stringstream ss;
   gdem::io::write_lammps_data(ss, p, c);
   const auto back = gdem::io::read_lammps_data<T>(ss, "round.data");

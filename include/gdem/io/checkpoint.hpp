@@ -46,8 +46,10 @@
 #include "gdem/core/particles.hpp"
 #include "gdem/core/state_record.hpp"
 #include "gdem/ensemble/concepts.hpp"
+#include "gdem/io/text.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
@@ -241,32 +243,68 @@ void write_checkpoint(const std::string& path, const particles<T>& p, const tric
       checkpoint<T>{p, c, time, step, std::nullopt, {}, std::nullopt, std::nullopt, std::nullopt});
 }
 
+namespace detail {
+
+/// read_checkpoint's state: the file, the current line and its number, and one reader per
+/// section. Every refusal is parameter_error("checkpoint", "FILE:LINE: ...").
 template <scalar T>
-checkpoint<T> read_checkpoint(const std::string& path) {
-  std::ifstream in(path);
-  if (!in)
-    throw parameter_error("checkpoint", "cannot open '" + path + "'");
-  std::string line;
-  std::size_t lineno = 0;
-  auto next = [&](const char* what) {
-    while (std::getline(in, line)) {
-      ++lineno;
-      if (!line.empty() && line[0] != '#')
+class checkpoint_reader {
+public:
+  explicit checkpoint_reader(const std::string& path) : path_(path), in_(path) {
+    if (!in_)
+      throw parameter_error("checkpoint", "cannot open '" + path + "'");
+  }
+
+  checkpoint<T> read() {
+    next("header");
+    read_header();
+    next("time line");
+    read_time();
+    next("cell line");
+    if (version_ >= 3 && line_.rfind("phase", 0) == 0) {
+      read_phase();
+      next("cell line");
+    }
+    read_cell();
+    next("particles line");
+    if (version_ >= 2 && line_.rfind("cell_momentum", 0) == 0) {
+      mat3<T> g;
+      if (!upper("cell_momentum", g))
+        fail("expected 'cell_momentum P00 P01 P02 P11 P12 P22' (finite numbers)");
+      ck_.cell_momentum = g;
+      next("particles line");
+    }
+    if (version_ >= 3 && line_.rfind("deformation", 0) == 0) {
+      read_deformation();
+      next("particles line");
+    }
+    read_particles();
+    if (version_ >= 2)
+      read_tail();
+    return std::move(ck_);
+  }
+
+private:
+  /// The next line that is not a comment into line_ (`what`: what the end of file lacks).
+  void next(const char* what) {
+    while (std::getline(in_, line_)) {
+      ++lineno_;
+      if (!line_.empty() && line_[0] != '#')
         return;
     }
-    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
+    throw parameter_error("checkpoint", path_ + ":" + std::to_string(lineno_) +
                                             ": unexpected end of file, expected " + what);
-  };
-  auto fail = [&](const std::string& what) {
-    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) + ": " + what);
-  };
-  // A line is read whole: nothing may follow its fields.
-  auto complete = [](std::istringstream& ss) {
+  }
+  [[noreturn]] void fail(const std::string& what) const {
+    throw parameter_error("checkpoint", path_ + ":" + std::to_string(lineno_) + ": " + what);
+  }
+  /// A line is read whole: nothing may follow its fields.
+  static bool complete(std::istringstream& ss) {
     ss >> std::ws;
     return ss.eof();
-  };
-  // A count: digits only (no sign), at most `limit`.
-  auto count = [](std::istringstream& ss, std::size_t& out, std::uint64_t limit) {
+  }
+  /// A count: digits only (no sign), at most `limit`.
+  static bool count(std::istringstream& ss, std::size_t& out, std::uint64_t limit) {
     std::string t;
     if (!(ss >> t) || t.empty() || t.size() > 19 ||
         t.find_first_not_of("0123456789") != std::string::npos)
@@ -274,191 +312,204 @@ checkpoint<T> read_checkpoint(const std::string& path) {
     const std::uint64_t v = std::stoull(t);
     out = static_cast<std::size_t>(v);
     return v <= limit;
-  };
-  checkpoint<T> ck;
-  int ck_version = 0;
-  next("header");
-  {
-    std::istringstream ss(line);
+  }
+  /// "<keyword> m00 m01 m02 m11 m12 m22" (an upper-triangular matrix, finite) and nothing else.
+  bool upper(const char* keyword, mat3<T>& m) const {
+    std::istringstream ss(line_);
+    std::string a;
+    m.setZero();
+    return (ss >> a) && a == keyword && read_real(ss, m(0, 0)) && read_real(ss, m(0, 1)) &&
+           read_real(ss, m(0, 2)) && read_real(ss, m(1, 1)) && read_real(ss, m(1, 2)) &&
+           read_real(ss, m(2, 2)) && complete(ss);
+  }
+
+  void read_header() {
+    std::istringstream ss(line_);
     std::string magic;
     int version = 0;
     if (!(ss >> magic >> version) || magic != "gdem_checkpoint" || version < 1 || version > 4 ||
         !complete(ss))
       fail("not a gdem checkpoint of version 1 to 4");
-    ck_version = version;
+    version_ = version;
   }
-  next("time line");
-  {
-    std::istringstream ss(line);
+
+  void read_time() {
+    std::istringstream ss(line_);
     std::string a, b;
     std::size_t step = 0;
-    if (!(ss >> a >> ck.time >> b) || a != "time" || b != "step" || !std::isfinite(ck.time) ||
+    if (!(ss >> a) || a != "time" || !read_real(ss, ck_.time) || !(ss >> b) || b != "step" ||
         !count(ss, step, std::numeric_limits<std::uint64_t>::max()) || !complete(ss))
-      fail("expected 'time <t> step <n>' with n a count of digits");
-    ck.step = step;
+      fail("expected 'time <t> step <n>' with t finite and n a count of digits");
+    ck_.step = step;
   }
-  // "<keyword> m00 m01 m02 m11 m12 m22" (an upper-triangular matrix) and nothing else.
-  auto upper = [&](const char* keyword, mat3<T>& m) {
-    std::istringstream ss(line);
-    std::string a;
-    m.setZero();
-    return (ss >> a >> m(0, 0) >> m(0, 1) >> m(0, 2) >> m(1, 1) >> m(1, 2) >> m(2, 2)) &&
-           a == keyword && complete(ss);
-  };
-  next("cell line");
-  if (ck_version >= 3 && line.rfind("phase", 0) == 0) {
-    std::istringstream ss(line);
+
+  void read_phase() {
+    std::istringstream ss(line_);
     std::string a;
     typename checkpoint<T>::run_phase ph;
     std::size_t steps = 0, target = 0;
     const std::uint64_t big = std::numeric_limits<std::uint64_t>::max() / 2;
     if (!(ss >> a >> ph.name) || a != "phase" ||
         (ph.name != "preparation" && ph.name != "production") || !count(ss, steps, big) ||
-        !count(ss, target, big) || steps > ck.step)
+        !count(ss, target, big) || steps > ck_.step)
       fail("expected 'phase <preparation|production> <steps> <target>' with steps <= step");
-    if (ck_version >= 4 && !complete(ss) &&
-        (!(ss >> ph.time_offset) || !std::isfinite(ph.time_offset)))
+    if (version_ >= 4 && !complete(ss) && !read_real(ss, ph.time_offset))
       fail("expected a finite time offset after the phase's target");
     if (!complete(ss))
       fail("expected nothing after the phase line's fields");
     ph.steps = steps;
     ph.target = target;
-    ck.phase = ph;
-    next("cell line");
+    ck_.phase = ph;
   }
-  {
+
+  void read_cell() {
     mat3<T> h;
     if (!upper("cell", h))
-      fail("expected 'cell Lx xy xz Ly yz Lz'");
-    if (!h.allFinite() || h(0, 0) <= 0 || h(1, 1) <= 0 || h(2, 2) <= 0)
+      fail("expected 'cell Lx xy xz Ly yz Lz' (finite numbers)");
+    if (h(0, 0) <= 0 || h(1, 1) <= 0 || h(2, 2) <= 0)
       fail("cell lengths must be finite and > 0");
-    ck.cell.reset(h);
+    ck_.cell.reset(h);
   }
-  next("particles line");
-  if (ck_version >= 2 && line.rfind("cell_momentum", 0) == 0) {
-    mat3<T> g;
-    if (!upper("cell_momentum", g))
-      fail("expected 'cell_momentum P00 P01 P02 P11 P12 P22'");
-    if (!g.allFinite())
-      fail("non-finite cell momentum");
-    ck.cell_momentum = g;
-    next("particles line");
-  }
-  if (ck_version >= 3 && line.rfind("deformation", 0) == 0) {
-    std::istringstream ss(line);
+
+  void read_deformation() {
+    std::istringstream ss(line_);
     std::string a;
     mat3<T> f;
-    ss >> a;
+    bool ok = (ss >> a) && a == "deformation";
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j)
-        ss >> f(i, j);
-    if (!ss || a != "deformation" || !complete(ss) || !f.allFinite())
+        ok = ok && read_real(ss, f(i, j));
+    if (!ok || !complete(ss))
       fail("expected 'deformation' and 9 finite numbers");
-    ck.deformation = f;
-    next("particles line");
+    ck_.deformation = f;
   }
-  std::size_t n = 0;
-  {
-    std::istringstream ss(line);
-    std::string a;
-    if (!(ss >> a) || a != "particles" || !count(ss, n, std::numeric_limits<particle_id>::max()) ||
-        n < 1 || !complete(ss))
-      fail("expected 'particles <N>' with 1 <= N <= " +
-           std::to_string(std::numeric_limits<particle_id>::max()));
-  }
-  std::vector<bool> seen(n, false);
-  for (std::size_t i = 0; i < n; ++i) {
-    next("particle line");
-    std::istringstream ss(line);
-    std::uint64_t id = 0;
-    T d = 0, m = 0;
-    vec3<T> s = vec3<T>::Zero(), v = vec3<T>::Zero(), w = vec3<T>::Zero();
-    if (!(ss >> id >> d >> m >> s[0] >> s[1] >> s[2] >> v[0] >> v[1] >> v[2] >> w[0] >> w[1] >>
-          w[2]) ||
-        !complete(ss))
-      fail("expected 12 numbers: id diameter mass sx sy sz vx vy vz wx wy wz");
-    if (id >= n || seen[id])
-      fail("particle ids must be 0..N-1, each once");
-    seen[id] = true;
-    if (!(d > 0) || !(m > 0) || !std::isfinite(d) || !std::isfinite(m))
-      fail("diameter and mass must be finite and > 0");
-    if (!s.allFinite() || !v.allFinite() || !w.allFinite())
-      fail("non-finite position or velocity");
-    if ((s.array() < T(0)).any() || (s.array() >= T(1)).any())
-      fail("reduced coordinates must lie in [0, 1)");
-    ck.p.add_with_mass(s, d, m, v, w);
-    ck.p.id.back() = static_cast<particle_id>(id);
-  }
-  if (ck_version < 2)
-    return ck;
-  bool contacts_seen = false, ended = false;
-  while (std::getline(in, line)) { // contacts, then (version 4) the continuation and "end"
-    ++lineno;
-    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos)
-      continue;
-    std::istringstream ss(line);
-    std::string a;
-    std::size_t k = 0;
-    if (ended)
-      fail("nothing may follow 'end'");
-    ss >> a;
-    const bool v4 = ck_version >= 4 && contacts_seen;
-    if (v4 && a == "continuation" && !ck.continuation) {
-      if (!count(ss, k, 4096) || !complete(ss))
-        fail("expected 'continuation <M>'");
-      ck.continuation = detail::read_continuation<T>(k, path, line, lineno, next, fail);
-      continue;
+
+  /// The particles line and its N particle lines.
+  void read_particles() {
+    {
+      std::istringstream ss(line_);
+      std::string a;
+      if (!(ss >> a) || a != "particles" ||
+          !count(ss, n_, std::numeric_limits<particle_id>::max()) || n_ < 1 || !complete(ss))
+        fail("expected 'particles <N>' with 1 <= N <= " +
+             std::to_string(std::numeric_limits<particle_id>::max()));
     }
-    if (v4 && a == "end" && complete(ss)) {
-      ended = true;
-      continue;
+    std::vector<bool> seen(n_, false);
+    for (std::size_t i = 0; i < n_; ++i) {
+      next("particle line");
+      std::istringstream ss(line_);
+      std::size_t id = 0;
+      T d = 0, m = 0;
+      vec3<T> s = vec3<T>::Zero(), v = vec3<T>::Zero(), w = vec3<T>::Zero();
+      bool ok = count(ss, id, std::numeric_limits<std::uint64_t>::max()) && read_real(ss, d) &&
+                read_real(ss, m);
+      for (vec3<T>* x : {&s, &v, &w})
+        for (int k = 0; k < 3; ++k)
+          ok = ok && read_real(ss, (*x)[k]);
+      if (!ok || !complete(ss))
+        fail("expected 12 finite numbers: id diameter mass sx sy sz vx vy vz wx wy wz");
+      if (id >= n_ || seen[id])
+        fail("particle ids must be 0..N-1, each once");
+      seen[id] = true;
+      if (!(d > 0) || !(m > 0))
+        fail("diameter and mass must be finite and > 0");
+      if ((s.array() < T(0)).any() || (s.array() >= T(1)).any())
+        fail("reduced coordinates must lie in [0, 1)");
+      ck_.p.add_with_mass(s, d, m, v, w);
+      ck_.p.id.back() = static_cast<particle_id>(id);
     }
-    if (contacts_seen || a != "contacts")
-      fail(v4                ? "expected 'continuation <M>' or 'end'"
-           : ck_version >= 4 ? "expected 'contacts <K>'"
+  }
+
+  /// The contacts section (version 2 on), then (version 4) the continuation block and "end".
+  void read_tail() {
+    bool contacts_seen = false, ended = false;
+    while (std::getline(in_, line_)) {
+      ++lineno_;
+      if (line_.empty() || line_[0] == '#' || line_.find_first_not_of(" \t\r") == std::string::npos)
+        continue;
+      std::istringstream ss(line_);
+      std::string a;
+      std::size_t k = 0;
+      if (ended)
+        fail("nothing may follow 'end'");
+      ss >> a;
+      const bool v4 = version_ >= 4 && contacts_seen;
+      if (v4 && a == "continuation" && !ck_.continuation) {
+        if (!count(ss, k, 4096) || !complete(ss))
+          fail("expected 'continuation <M>'");
+        ck_.continuation = read_continuation<T>(
+            k, path_, line_, lineno_, [this](const char* what) { next(what); },
+            [this](const std::string& what) { fail(what); });
+        continue;
+      }
+      if (v4 && a == "end" && complete(ss)) {
+        ended = true;
+        continue;
+      }
+      if (contacts_seen || a != "contacts")
+        fail(v4              ? "expected 'continuation <M>' or 'end'"
+             : version_ >= 4 ? "expected 'contacts <K>'"
                              : "expected 'contacts <K>' or the end of the file");
-    contacts_seen = true;
-    const std::uint64_t pairs = std::uint64_t(n) * (n - 1) / 2;
-    if (!count(ss, k, pairs) || !complete(ss))
-      fail("expected 'contacts <K>' with 0 <= K <= N (N - 1) / 2 = " + std::to_string(pairs));
+      contacts_seen = true;
+      const std::uint64_t pairs = std::uint64_t(n_) * (n_ - 1) / 2;
+      if (!count(ss, k, pairs) || !complete(ss))
+        fail("expected 'contacts <K>' with 0 <= K <= N (N - 1) / 2 = " + std::to_string(pairs));
+      read_contacts(k);
+    }
+    if (version_ >= 3 && !contacts_seen)
+      fail("unexpected end of file, expected 'contacts <K>'");
+    if (version_ >= 4 && !ended)
+      fail("unexpected end of file, expected 'end'");
+  }
+
+  /// K contact lines, then the check that no pair appears twice.
+  void read_contacts(std::size_t k) {
     std::vector<std::size_t> where; // line of each contact, for the duplicate check
     for (std::size_t c = 0; c < k; ++c) {
       next("contact line");
-      std::istringstream cs(line);
-      std::uint64_t ia = 0, ib = 0;
+      std::istringstream cs(line_);
+      std::size_t ia = 0, ib = 0;
       vec3<T> u = vec3<T>::Zero();
-      if (!(cs >> ia >> ib >> u[0] >> u[1] >> u[2]) || !complete(cs))
-        fail("expected 5 numbers: id_a id_b ux uy uz");
-      if (!(ia < ib) || ib >= n)
-        fail("contact ids must satisfy id_a < id_b < N = " + std::to_string(n));
-      if (!u.allFinite())
-        fail("non-finite tangential spring");
-      ck.contacts.push_back({static_cast<particle_id>(ia), static_cast<particle_id>(ib), u});
-      where.push_back(lineno);
+      const std::uint64_t any = std::numeric_limits<std::uint64_t>::max();
+      if (!count(cs, ia, any) || !count(cs, ib, any) || !read_real(cs, u[0]) ||
+          !read_real(cs, u[1]) || !read_real(cs, u[2]) || !complete(cs))
+        fail("expected 5 numbers: id_a id_b ux uy uz (the spring finite)");
+      if (!(ia < ib) || ib >= n_)
+        fail("contact ids must satisfy id_a < id_b < N = " + std::to_string(n_));
+      ck_.contacts.push_back({static_cast<particle_id>(ia), static_cast<particle_id>(ib), u});
+      where.push_back(lineno_);
     }
     std::vector<std::size_t> order(k);
     for (std::size_t c = 0; c < k; ++c)
       order[c] = c;
     std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-      const auto &cx = ck.contacts[x], &cy = ck.contacts[y];
+      const auto &cx = ck_.contacts[x], &cy = ck_.contacts[y];
       return cx.a != cy.a ? cx.a < cy.a : cx.b != cy.b ? cx.b < cy.b : x < y;
     });
     for (std::size_t c = 1; c < k; ++c) {
-      const auto &x = ck.contacts[order[c - 1]], &y = ck.contacts[order[c]];
+      const auto &x = ck_.contacts[order[c - 1]], &y = ck_.contacts[order[c]];
       if (x.a == y.a && x.b == y.b) {
-        lineno = where[order[c]];
+        lineno_ = where[order[c]];
         fail("contact " + std::to_string(y.a) + " " + std::to_string(y.b) +
              " appears twice (first at line " + std::to_string(where[order[c - 1]]) + ")");
       }
     }
   }
-  if (ck_version >= 3 && !contacts_seen)
-    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
-                                            ": unexpected end of file, expected 'contacts <K>'");
-  if (ck_version >= 4 && !ended)
-    throw parameter_error("checkpoint", path + ":" + std::to_string(lineno) +
-                                            ": unexpected end of file, expected 'end'");
-  return ck;
+
+  std::string path_;
+  std::ifstream in_;
+  std::string line_;
+  std::size_t lineno_ = 0;
+  int version_ = 0;
+  std::size_t n_ = 0; ///< particles
+  checkpoint<T> ck_;
+};
+
+} // namespace detail
+
+template <scalar T>
+checkpoint<T> read_checkpoint(const std::string& path) {
+  return detail::checkpoint_reader<T>(path).read();
 }
 
 /// The checkpoint of a simulation's current state: particles, cell, the cell momentum of a
