@@ -10,6 +10,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -141,6 +142,54 @@ void over_strategies(const run_shape& rs, std::tuple<Strategies...>*) {
   (straight_equals_restarted<Law, Ensemble, Strategies>(rs), ...);
 }
 
+/// A history that is a struct: Hooke's tangential spring and the path length the spring has
+/// moved (a checkpoint keeps it through history_with_reals).
+struct spring_and_slip {
+  gdem::vec3<T> spring = gdem::vec3<T>::Zero();
+  T slip = 0;
+  static constexpr std::size_t checkpoint_reals = 4;
+  void to_reals(T* out) const {
+    out[0] = spring[0], out[1] = spring[1], out[2] = spring[2], out[3] = slip;
+  }
+  static spring_and_slip from_reals(const T* in) {
+    return {gdem::vec3<T>(in[0], in[1], in[2]), in[3]};
+  }
+};
+
+/// Hooke with a normal repulsion that grows with the slip: a restart that lost the slip (or
+/// the spring) would move the particles differently.
+struct slip_hooke {
+  using scalar_type = T;
+  using history_type = spring_and_slip;
+  using params = gdem::hooke<T>::params;
+  static constexpr bool has_history = true;
+  static constexpr bool needs_spin = gdem::hooke<T>::needs_spin;
+  static constexpr const char* name = "slip_hooke";
+  gdem::hooke<T> inner;
+  explicit slip_hooke(const params& p) : inner(p) {}
+
+  gdem::contact_result<T> evaluate(const gdem::contact_geometry<T>& g, history_type& h,
+                                   T dt) const {
+    const gdem::vec3<T> before = h.spring;
+    gdem::contact_result<T> r = inner.evaluate(g, h.spring, dt);
+    h.slip += (h.spring - before).norm();
+    const T extra = 10 * inner.parameters().kn * h.slip;
+    r.force_i += extra * g.n;
+    r.normal_force += extra;
+    return r;
+  }
+  [[nodiscard]] T energy(const gdem::contact_geometry<T>& g, const history_type& h) const {
+    return inner.energy(g, h.spring);
+  }
+  static bool is_active(const history_type& h) {
+    return h.slip != T(0) || gdem::hooke<T>::is_active(h.spring);
+  }
+  static history_type reversed(const history_type& h) { return {gdem::vec3<T>(-h.spring), h.slip}; }
+  [[nodiscard]] T max_frequency(T me_min, T reff_max) const {
+    return inner.max_frequency(me_min, reff_max);
+  }
+};
+
 } // namespace
 
 TEST_CASE_TEMPLATE_DEFINE("a restart from a checkpoint file continues bitwise, every strategy",
@@ -240,4 +289,41 @@ TEST_CASE("a continuation from another run or a cut one is refused by file, line
   CHECK_THROWS_WITH_AS(gdem::io::read_checkpoint<T>(path), doctest::Contains(bad.c_str()),
                        gdem::parameter_error);
   std::remove(path.c_str());
+}
+
+TEST_CASE("a restart continues bitwise for a law whose history is a struct") {
+  static_assert(gdem::history_with_reals<spring_and_slip, T>);
+  static_assert(gdem::detail::history_components<spring_and_slip, T>() == 4);
+  // The slip builds up and matters: a continuation with the slips zeroed goes elsewhere.
+  const auto& [p, c] = packing(300);
+  const T dt = gdem::calibrate_hooke<double>(0.3).dt;
+  auto make = [&](const gdem::particles<T>& p0, const gdem::triclinic_cell<T>& c0) {
+    return gdem::simulation(p0, c0, damped_law<slip_hooke>(), gdem::fixed_cell<T>{},
+                            gdem::verlet_list<T>(0.2), dt);
+  };
+  auto a = make(p, c);
+  a.run(60);
+  T slip = 0;
+  for (const auto& h : a.contact_histories())
+    slip = std::max(slip, h.h.slip);
+  CHECK(slip > 0);
+  auto ck = gdem::io::make_checkpoint(a, a.time(), a.step_count());
+  for (auto& t : ck.continuation->tables)
+    if (t.key == "pairs.history") {
+      REQUIRE(t.cols == 4);
+      for (std::size_t k = 3; k < t.reals.size(); k += 4)
+        t.reals[k] = 0;
+    }
+  auto b = make(ck.p, ck.cell);
+  CHECK(gdem::io::resume(b, ck).exact);
+  a.run(60);
+  b.run(60);
+  CHECK(a.state().s != b.state().s);
+  over_strategies<slip_hooke, gdem::constant_stress<T>>(
+      run_shape{}, static_cast<gdem_test::verlet_strategies*>(nullptr));
+  straight_equals_restarted<slip_hooke, gdem::constant_volume<T>, gdem::nested_verlet_list<T>>(
+      run_shape{});
+  straight_equals_restarted<slip_hooke, gdem::constant_stress<T>, gdem::nested_verlet_list<T>>(
+      run_shape{
+          .n = 3000, .half = 8, .threads = 2, .sort_every = 2, .pressure = packing_pressure(3000)});
 }

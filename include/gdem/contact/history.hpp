@@ -13,7 +13,10 @@
 #include "gdem/core/pair_list.hpp"
 
 #include <algorithm>
+#include <concepts>
 #include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <vector>
 
 namespace gdem {
@@ -25,6 +28,61 @@ template <class H>
 struct id_history {
   particle_id a = 0, b = 0;
   H h{};
+};
+
+/// A history type that says how a checkpoint keeps it: `checkpoint_reals` reals, written by
+/// to_reals and read back by from_reals (docs/contact_laws.md, "Histories in checkpoints").
+template <class H, class T>
+concept history_with_reals = requires(const H& h, T* out, const T* in) {
+  { H::checkpoint_reals } -> std::convertible_to<std::size_t>;
+  h.to_reals(out);
+  { H::from_reals(in) } -> std::same_as<H>;
+};
+
+/// How the exact continuation keeps a history of type H as `size` reals of T: none for an empty
+/// type, the coefficients of an Eigen vector, the members of a history_with_reals, else the
+/// bytes of a trivially copyable struct of T. Specialise it for a type none of these fits.
+template <class H, class T>
+struct history_codec {
+  static constexpr std::size_t size = [] {
+    if constexpr (std::is_empty_v<H>)
+      return std::size_t(0);
+    else if constexpr (history_with_reals<H, T>)
+      return std::size_t(H::checkpoint_reals);
+    else if constexpr (requires { H::SizeAtCompileTime; })
+      return static_cast<std::size_t>(H::SizeAtCompileTime);
+    else {
+      static_assert(std::is_trivially_copyable_v<H> && std::is_standard_layout_v<H> &&
+                        sizeof(H) % sizeof(T) == 0,
+                    "a contact history is checkpointed as a plain struct of the law's scalar "
+                    "type, unless it models history_with_reals or history_codec is specialised");
+      return sizeof(H) / sizeof(T);
+    }
+  }();
+  static void put(const H& h, T* out) {
+    if constexpr (size == 0)
+      (void)h, (void)out;
+    else if constexpr (history_with_reals<H, T>)
+      h.to_reals(out);
+    else if constexpr (requires { H::SizeAtCompileTime; })
+      for (std::size_t k = 0; k < size; ++k)
+        out[k] = h[static_cast<Eigen::Index>(k)];
+    else
+      std::memcpy(static_cast<void*>(out), static_cast<const void*>(&h), sizeof(T) * size);
+  }
+  static H get(const T* in) {
+    H h{};
+    if constexpr (size == 0)
+      (void)in;
+    else if constexpr (history_with_reals<H, T>)
+      h = H::from_reals(in);
+    else if constexpr (requires { H::SizeAtCompileTime; })
+      for (std::size_t k = 0; k < size; ++k)
+        h[static_cast<Eigen::Index>(k)] = in[k];
+    else
+      std::memcpy(static_cast<void*>(&h), static_cast<const void*>(in), sizeof(T) * size);
+    return h;
+  }
 };
 
 template <class Law>

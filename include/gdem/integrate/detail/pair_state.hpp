@@ -28,20 +28,10 @@
 
 namespace gdem::detail {
 
-/// Reals per contact history in a checkpoint: none for an empty type, the coefficients of an
-/// Eigen vector, else the type must be a plain struct of T (its fields in declaration order).
+/// Reals per contact history in a checkpoint (history_codec, contact/history.hpp).
 template <class H, class T>
 constexpr std::size_t history_components() {
-  if constexpr (std::is_empty_v<H>)
-    return 0;
-  else if constexpr (requires { H::SizeAtCompileTime; })
-    return static_cast<std::size_t>(H::SizeAtCompileTime);
-  else {
-    static_assert(std::is_trivially_copyable_v<H> && std::is_standard_layout_v<H> &&
-                      sizeof(H) % sizeof(T) == 0,
-                  "a contact history is checkpointed as a plain struct of the law's scalar type");
-    return sizeof(H) / sizeof(T);
-  }
+  return history_codec<H, T>::size;
 }
 
 template <contact_law Law>
@@ -161,7 +151,7 @@ public:
       const auto& h = history_.values();
       std::vector<T> v(hc * h.size());
       for (std::size_t k = 0; k < h.size(); ++k)
-        std::memcpy(&v[hc * k], static_cast<const void*>(&h[k]), sizeof(T) * hc);
+        history_codec<history_type, T>::put(h[k], &v[hc * k]);
       rec.put("pairs.history", hc, std::move(v));
     }
     rec.put_ints("pairs.touched", 1, std::vector<std::uint64_t>(touched_.begin(), touched_.end()));
@@ -185,7 +175,7 @@ public:
     if constexpr (hc > 0) {
       const auto& v = rec.reals("pairs.history", hc, m);
       for (std::size_t k = 0; k < m; ++k)
-        std::memcpy(static_cast<void*>(&history_.values()[k]), &v[hc * k], sizeof(T) * hc);
+        history_.values()[k] = history_codec<history_type, T>::get(&v[hc * k]);
     }
     const auto& touched = rec.ints("pairs.touched", 1);
     touched_.assign(touched.begin(), touched.end());
