@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # gdem-run restarts are exact: a run killed with SIGTERM (mid-production, or during the
-# preparation) and resumed in place writes the same state_final.txt and thermo.csv, byte for byte,
-# as the uninterrupted run, for constant_stress and constant_volume on one and two threads.
+# preparation, also while the jammed test evaluates its full window) and resumed in place writes
+# the same state_final.txt and thermo.csv, byte for byte, as the uninterrupted run, for
+# constant_stress and constant_volume on one and two threads.
 # usage: driver_cli_restart.sh /path/to/gdem-run
 set -u
 run=$1
@@ -11,7 +12,9 @@ pass=0 fail=0
 check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
 exact() { python3 -c "import json; print(json.load(open('$1/run.json'))['restart_result']['exact'])"; }
 
-# straight vs killed-and-resumed: name phase rows args...
+# straight vs killed-and-resumed: name phase rows args... (kill after `rows` rows of `phase`;
+# $expect: a line the interrupted run's checkpoint must hold)
+expect=""
 compare() {
   local name=$1 phase=$2 rows=$3; shift 3
   local s="$tmp/$name.straight" k="$tmp/$name.killed"
@@ -28,6 +31,7 @@ compare() {
   local rc=$?
   check "$name: SIGTERM exit 143 (got $rc)" "[ $rc -eq 143 ]"
   check "$name: checkpoint in phase $phase" "grep -q '^phase $([ "$phase" = 0 ] && echo preparation || echo production) ' $k/state_checkpoint.txt"
+  [ -n "$expect" ] && check "$name: checkpoint holds '$expect'" "grep -qx '$expect' $k/state_checkpoint.txt"
   "$run" --run.output="$k" --run.progress=none --run.restart="$k/state_checkpoint.txt" "$@" \
     >/dev/null 2>"$k.err2"
   rc=$?
@@ -51,5 +55,11 @@ done
 compare "stress.prep" 0 2 $large --run.steps=100 --run.preparation_max_steps=1000
 compare "volume.prep" 0 2 $large --run.steps=100 --ensemble.type=constant_volume \
   --ensemble.volume_fraction=0.6 --run.compression_rate=3e-4
+# Killed while the jammed test runs: 100-step samples make its window 40 samples (4000 steps);
+# after 42 samples the window is full and evaluated at every sample, the gas not yet jammed.
+expect="table driver.jammed_window real 40 3"
+compare "stress.jamming" 0 42 --system.particles=1500 --neighbour.strategy=verlet_list \
+  --run.sample_every=100 --run.steps=100 --run.preparation_max_steps=10000
+expect=""
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
