@@ -377,13 +377,8 @@ struct run_context {
     // Another law, ensemble or strategy than the file's run: the approximate restart.
     const bool matching =
         !file.continuation || sim.continues(*file.continuation, sim.state().size());
-    std::optional<gdem::io::checkpoint<T>> approximate;
-    if (!matching) {
-      approximate = file;
-      approximate->continuation.reset();
-    }
-    const auto& ck = matching ? file : *approximate;
-    const gdem::io::resumed r = gdem::io::resume(sim, ck);
+    const auto& ck = file;
+    const gdem::io::resumed r = gdem::io::resume(sim, ck, matching);
     global_step = ck.step;
     last_checkpoint = ck.step;
     exact_resume = r.exact;

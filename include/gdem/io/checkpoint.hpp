@@ -543,12 +543,15 @@ struct resumed {
 /// another run's). Without (versions 1 to 3): the checkpoint's cell momentum (when both the
 /// ensemble and the file have one) and springs (vector histories), and forces recomputed
 /// without advancing the springs (simulation::set_contact_histories: approximate).
+/// `use_continuation` false: the approximate restart also when the file has a continuation
+/// (another run's, e.g. another law or strategy).
 template <class Sim>
-resumed resume(Sim& sim, const checkpoint<typename Sim::scalar_type>& ck) {
+resumed resume(Sim& sim, const checkpoint<typename Sim::scalar_type>& ck,
+               bool use_continuation = true) {
   using T = typename Sim::scalar_type;
   using H = typename Sim::law_type::history_type;
   resumed r;
-  if (ck.continuation) {
+  if (ck.continuation && use_continuation) {
     sim.load_continuation(ck.p, ck.cell, *ck.continuation);
     r.exact = true;
     r.cell_momentum = has_cell_momentum<typename Sim::ensemble_type>;
