@@ -39,25 +39,38 @@
 
 namespace gdem::io {
 
-/// The frame of particles `p` in cell `cell` at `step`, as text (written with one call).
+namespace detail {
+
+/// The BOX BOUNDS item of a frame in `cell`: its header line and three bound lines (header
+/// comment).
 template <scalar T>
-std::string lammps_dump_frame(const particles<T>& p, const triclinic_cell<T>& cell,
-                              std::uint64_t step) {
+std::string lammps_box_bounds(const triclinic_cell<T>& cell) {
   const mat3<T>& h = cell.h();
   const double lx = double(h(0, 0)), ly = double(h(1, 1)), lz = double(h(2, 2));
   const double xy = double(h(0, 1)), xz = double(h(0, 2)), yz = double(h(1, 2));
   const double xlo = std::min({0.0, xy, xz, xy + xz}), xhi = lx + std::max({0.0, xy, xz, xy + xz});
   const double ylo = std::min(0.0, yz), yhi = ly + std::max(0.0, yz);
-  std::string out;
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n"
                 "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n"
-                "%.17g %.17g %.17g\n"
-                "ITEM: ATOMS id type radius x y z vx vy vz fx fy fz omegax omegay omegaz\n",
-                static_cast<unsigned long long>(step), p.size(), xlo, xhi, xy, ylo, yhi, xz, 0.0,
-                lz, yz);
+                "%.17g %.17g %.17g\n",
+                xlo, xhi, xy, ylo, yhi, xz, 0.0, lz, yz);
+  return buf;
+}
+
+} // namespace detail
+
+/// The frame of particles `p` in cell `cell` at `step`, as text (written with one call).
+template <scalar T>
+std::string lammps_dump_frame(const particles<T>& p, const triclinic_cell<T>& cell,
+                              std::uint64_t step) {
+  std::string out;
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n",
+                static_cast<unsigned long long>(step), p.size());
   out += buf;
+  out += detail::lammps_box_bounds(cell);
+  out += "ITEM: ATOMS id type radius x y z vx vy vz fx fy fz omegax omegay omegaz\n";
   for (std::size_t i = 0; i < p.size(); ++i) {
     const vec3<T> x = cell.to_real(p.s[i]);
     std::snprintf(buf, sizeof buf,
@@ -118,21 +131,13 @@ std::vector<contact_force<typename Sim::scalar_type>> contact_forces(const Sim& 
 template <scalar T>
 std::string lammps_contact_frame(const std::vector<contact_force<T>>& contacts,
                                  const triclinic_cell<T>& cell, std::uint64_t step) {
-  const mat3<T>& h = cell.h();
-  const double lx = double(h(0, 0)), ly = double(h(1, 1)), lz = double(h(2, 2));
-  const double xy = double(h(0, 1)), xz = double(h(0, 2)), yz = double(h(1, 2));
-  const double xlo = std::min({0.0, xy, xz, xy + xz}), xhi = lx + std::max({0.0, xy, xz, xy + xz});
-  const double ylo = std::min(0.0, yz), yhi = ly + std::max(0.0, yz);
   std::string out;
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ENTRIES\n%zu\n"
-                "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n"
-                "%.17g %.17g %.17g\n"
-                "ITEM: ENTRIES id1 id2 bx by bz fnx fny fnz ftx fty ftz\n",
-                static_cast<unsigned long long>(step), contacts.size(), xlo, xhi, xy, ylo, yhi, xz,
-                0.0, lz, yz);
+  std::snprintf(buf, sizeof buf, "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ENTRIES\n%zu\n",
+                static_cast<unsigned long long>(step), contacts.size());
   out += buf;
+  out += detail::lammps_box_bounds(cell);
+  out += "ITEM: ENTRIES id1 id2 bx by bz fnx fny fnz ftx fty ftz\n";
   for (const auto& c : contacts) {
     std::snprintf(
         buf, sizeof buf, "%llu %llu %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
