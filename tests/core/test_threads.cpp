@@ -321,20 +321,6 @@ static_assert(gdem::lane_contact_law<gdem::hertz_mindlin<double>>);
 static_assert(gdem::lane_contact_law<gdem::frictionless<double>>);
 static_assert(!gdem::lane_contact_law<per_contact<gdem::hooke<double>>>);
 
-template <class Law>
-Law friction_law() {
-  const auto cal = gdem::calibrate_hooke<double>(0.3);
-  typename Law::params prm;
-  prm.kn = cal.kn;
-  prm.gamma_n = cal.gamma_n;
-  if constexpr (requires { prm.mu_s; }) {
-    prm.kt = cal.kt;
-    prm.gamma_t = cal.gamma_t;
-    prm.mu_s = cal.mu_s;
-  }
-  return Law(prm);
-}
-
 template <class Law, class Nb>
 auto sheared_with(const Law& law, const Nb& nb) {
   auto [p, c] = gdem_test::dense_packing({.n = 600, .phi = 0.62, .seed = 11, .v = 0.02, .w = 0.02});
@@ -346,7 +332,7 @@ auto sheared_with(const Law& law, const Nb& nb) {
 
 TEST_CASE_TEMPLATE_DEFINE("vectorised contact batches equal the per-contact path", Law,
                           lane_batches) {
-  const Law law = friction_law<Law>();
+  const Law law = gdem_test::damped_friction_law<Law>();
   const per_contact<Law> scalar_law(law.parameters());
   auto a = sheared_with(law, gdem::verlet_list<double>(0.2));
   auto b = sheared_with(scalar_law, gdem::verlet_list<double>(0.2));
@@ -380,7 +366,7 @@ TEST_CASE_TEMPLATE_DEFINE("vectorised contact batches equal the per-contact path
 TEST_CASE_TEMPLATE_APPLY(lane_batches, gdem_test::all_laws);
 
 TEST_CASE("nested Verlet list: the physics of the plain Verlet list") {
-  const auto law = friction_law<gdem::hooke<double>>();
+  const auto law = gdem_test::damped_friction_law<gdem::hooke<double>>();
   auto a = sheared_with(law, gdem::verlet_list<double>(0.2));
   auto b = sheared_with(law, gdem::nested_verlet_list<double>(0.2, 0.02));
   for (int k = 0; k < 300; ++k) {

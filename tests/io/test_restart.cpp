@@ -46,21 +46,6 @@ const std::pair<gdem::particles<T>, gdem::triclinic_cell<T>>& packing(std::size_
   return made.back().second;
 }
 
-/// A law with Coulomb friction and damping (frictionless: damping only).
-template <class Law>
-Law damped_law() {
-  const auto cal = gdem::calibrate_hooke<double>(0.3);
-  typename Law::params prm;
-  prm.kn = cal.kn;
-  prm.gamma_n = cal.gamma_n;
-  if constexpr (requires { prm.mu_s; }) {
-    prm.kt = cal.kt;
-    prm.gamma_t = cal.gamma_t;
-    prm.mu_s = cal.mu_s;
-  }
-  return Law(prm);
-}
-
 struct run_shape {
   std::size_t n = 300;
   std::uint64_t half = 120; ///< steps before and after the checkpoint
@@ -98,7 +83,8 @@ void straight_equals_restarted(const run_shape& rs) {
   opt.threads = rs.threads;
   opt.sort_every = rs.sort_every;
   auto make = [&](const gdem::particles<T>& p0, const gdem::triclinic_cell<T>& c0) {
-    return gdem::simulation(p0, c0, damped_law<Law>(), ensemble_at<Ensemble>(rs.n, rs.pressure),
+    return gdem::simulation(p0, c0, gdem_test::damped_friction_law<Law>(),
+                            ensemble_at<Ensemble>(rs.n, rs.pressure),
                             gdem_test::make_strategy<Neighbour>(), opt);
   };
   auto a = make(p, c);
@@ -211,7 +197,7 @@ TEST_CASE_TEMPLATE_APPLY(restart_laws, gdem_test::all_laws);
 /// The pressure of a packing in a fixed cell (so that a barostat at it keeps the list dense).
 double packing_pressure(std::size_t n) {
   const auto& [p, c] = packing(n);
-  gdem::simulation s(p, c, damped_law<gdem::hooke<T>>(), gdem::fixed_cell<T>{},
+  gdem::simulation s(p, c, gdem_test::damped_friction_law<gdem::hooke<T>>(), gdem::fixed_cell<T>{},
                      gdem::verlet_list<T>(0.2), gdem::calibrate_hooke<double>(0.3).dt);
   return s.pressure();
 }
@@ -244,7 +230,7 @@ std::size_t line_of(const std::string& text, const std::string& start) {
 TEST_CASE("a continuation from another run or a cut one is refused by file, line and key") {
   auto [p, c] = gdem_test::dense_packing({.n = 200, .phi = 0.6, .seed = 3, .v = 0.02});
   const T dt = gdem::calibrate_hooke<double>(0.3).dt;
-  gdem::simulation a(p, c, damped_law<gdem::hooke<T>>(),
+  gdem::simulation a(p, c, gdem_test::damped_friction_law<gdem::hooke<T>>(),
                      gdem_test::make_ensemble<gdem::constant_stress<T>>(200),
                      gdem::verlet_list<T>(0.2), dt);
   a.run(20);
@@ -253,7 +239,7 @@ TEST_CASE("a continuation from another run or a cut one is refused by file, line
   const std::string text = slurp(path);
   const auto ck = gdem::io::read_checkpoint<T>(path);
   {
-    gdem::simulation b(ck.p, ck.cell, damped_law<gdem::hooke<T>>(),
+    gdem::simulation b(ck.p, ck.cell, gdem_test::damped_friction_law<gdem::hooke<T>>(),
                        gdem_test::make_ensemble<gdem::constant_stress<T>>(200),
                        gdem::nested_verlet_list<T>(0.2, 0.02), dt);
     const std::string what = path + ":" + std::to_string(line_of(text, "table strategy")) +
@@ -262,7 +248,7 @@ TEST_CASE("a continuation from another run or a cut one is refused by file, line
                          gdem::parameter_error);
   }
   {
-    gdem::simulation b(ck.p, ck.cell, damped_law<gdem::hertz_mindlin<T>>(),
+    gdem::simulation b(ck.p, ck.cell, gdem_test::damped_friction_law<gdem::hertz_mindlin<T>>(),
                        gdem_test::make_ensemble<gdem::constant_stress<T>>(200),
                        gdem::verlet_list<T>(0.2), dt);
     const std::string what =
@@ -298,8 +284,8 @@ TEST_CASE("a restart continues bitwise for a law whose history is a struct") {
   const auto& [p, c] = packing(300);
   const T dt = gdem::calibrate_hooke<double>(0.3).dt;
   auto make = [&](const gdem::particles<T>& p0, const gdem::triclinic_cell<T>& c0) {
-    return gdem::simulation(p0, c0, damped_law<slip_hooke>(), gdem::fixed_cell<T>{},
-                            gdem::verlet_list<T>(0.2), dt);
+    return gdem::simulation(p0, c0, gdem_test::damped_friction_law<slip_hooke>(),
+                            gdem::fixed_cell<T>{}, gdem::verlet_list<T>(0.2), dt);
   };
   auto a = make(p, c);
   a.run(60);

@@ -268,4 +268,20 @@ inline gdem::hertz_mindlin<double> elastic_law() {
   return gdem::hertz_mindlin<double>(p);
 }
 
+/// The paper's calibration (mu_s = 0.3) of any law with Law::params: Coulomb friction and
+/// damping (a frictionless law: damping only).
+template <class Law>
+Law damped_friction_law() {
+  const auto cal = gdem::calibrate_hooke<double>(0.3);
+  typename Law::params prm;
+  prm.kn = cal.kn;
+  prm.gamma_n = cal.gamma_n;
+  if constexpr (requires { prm.mu_s; }) {
+    prm.kt = cal.kt;
+    prm.gamma_t = cal.gamma_t;
+    prm.mu_s = cal.mu_s;
+  }
+  return Law(prm);
+}
+
 } // namespace gdem_test
