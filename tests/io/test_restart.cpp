@@ -159,7 +159,7 @@ struct slip_hooke {
     const gdem::vec3<T> before = h.spring;
     gdem::contact_result<T> r = inner.evaluate(g, h.spring, dt);
     h.slip += (h.spring - before).norm();
-    const T extra = 10 * inner.parameters().kn * h.slip;
+    const T extra = T(0.1) * inner.parameters().kn * std::min(h.slip, T(1e-4)); // bounded
     r.force_i += extra * g.n;
     r.normal_force += extra;
     return r;
