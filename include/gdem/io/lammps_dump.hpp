@@ -23,37 +23,54 @@
 //   image), the normal and tangential parts of the contact force on particle 1 (damping included).
 #pragma once
 
+#include "gdem/contact/history.hpp"
 #include "gdem/core/cell.hpp"
 #include "gdem/core/particles.hpp"
+#include "gdem/integrate/detail/force_kernel.hpp"
 #include "gdem/io/files.hpp"
 
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace gdem::io {
 
-/// The frame of particles `p` in cell `cell` at `step`, as text (written with one call).
+namespace detail {
+
+/// The BOX BOUNDS item of a frame in `cell`: its header line and three bound lines (header
+/// comment).
 template <scalar T>
-std::string lammps_dump_frame(const particles<T>& p, const triclinic_cell<T>& cell,
-                              std::uint64_t step) {
+std::string lammps_box_bounds(const triclinic_cell<T>& cell) {
   const mat3<T>& h = cell.h();
   const double lx = double(h(0, 0)), ly = double(h(1, 1)), lz = double(h(2, 2));
   const double xy = double(h(0, 1)), xz = double(h(0, 2)), yz = double(h(1, 2));
   const double xlo = std::min({0.0, xy, xz, xy + xz}), xhi = lx + std::max({0.0, xy, xz, xy + xz});
   const double ylo = std::min(0.0, yz), yhi = ly + std::max(0.0, yz);
-  std::string out;
   char buf[512];
   std::snprintf(buf, sizeof buf,
-                "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n"
                 "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n"
-                "%.17g %.17g %.17g\n"
-                "ITEM: ATOMS id type radius x y z vx vy vz fx fy fz omegax omegay omegaz\n",
-                static_cast<unsigned long long>(step), p.size(), xlo, xhi, xy, ylo, yhi, xz, 0.0,
-                lz, yz);
+                "%.17g %.17g %.17g\n",
+                xlo, xhi, xy, ylo, yhi, xz, 0.0, lz, yz);
+  return buf;
+}
+
+} // namespace detail
+
+/// The frame of particles `p` in cell `cell` at `step`, as text (written with one call).
+template <scalar T>
+std::string lammps_dump_frame(const particles<T>& p, const triclinic_cell<T>& cell,
+                              std::uint64_t step) {
+  std::string out;
+  char buf[512];
+  std::snprintf(buf, sizeof buf, "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ATOMS\n%zu\n",
+                static_cast<unsigned long long>(step), p.size());
   out += buf;
+  out += detail::lammps_box_bounds(cell);
+  out += "ITEM: ATOMS id type radius x y z vx vy vz fx fy fz omegax omegay omegaz\n";
   for (std::size_t i = 0; i < p.size(); ++i) {
     const vec3<T> x = cell.to_real(p.s[i]);
     std::snprintf(buf, sizeof buf,
@@ -77,25 +94,50 @@ struct contact_force {
   vec3<T> tangential_force = vec3<T>::Zero(); ///< tangential part of the force on a
 };
 
+/// Every touching pair of `sim` (simulation::sample_contacts) with its force on the first
+/// particle split into normal and tangential parts: the law evaluated on the pair as the
+/// sampling pass sees it (affine velocity included), with the pair's history and without
+/// advancing it. O(K log K) for K touching pairs.
+template <class Sim>
+std::vector<contact_force<typename Sim::scalar_type>> contact_forces(const Sim& sim) {
+  using T = typename Sim::scalar_type;
+  using Law = typename Sim::law_type;
+  std::vector<typename Sim::contact_sample> raw;
+  sim.sample_contacts(raw);
+  const auto& p = sim.state();
+  std::map<std::pair<particle_id, particle_id>, typename Law::history_type> springs;
+  if constexpr (Law::has_history)
+    for (const auto& h : sim.contact_histories())
+      springs.emplace(std::pair{h.a, h.b}, h.h);
+  const mat3<T> l = sim.ensemble().velocity_gradient();
+  std::vector<contact_force<T>> out;
+  out.reserve(raw.size());
+  for (const auto& c : raw) {
+    const particle_id a = p.id[c.i], b = p.id[c.j];
+    auto h = contact_history<Law>::zero();
+    if (const auto it = springs.find(a < b ? std::pair{a, b} : std::pair{b, a});
+        it != springs.end())
+      h = a < b ? it->second : Law::reversed(it->second);
+    const auto g = gdem::detail::pair_geometry<Law::needs_spin, T>(p, c.i, c.j, c.branch,
+                                                                   c.branch.norm(), l, true);
+    const contact_result<T> r = sim.law().evaluate(g, h, T(0));
+    const vec3<T> fn = r.force_i.dot(c.normal) * c.normal;
+    out.push_back({a, b, c.branch, fn, vec3<T>(r.force_i - fn)});
+  }
+  return out;
+}
+
 /// The contact-network frame of `contacts` in `cell` at `step`, as text (LAMMPS dump local).
 template <scalar T>
 std::string lammps_contact_frame(const std::vector<contact_force<T>>& contacts,
                                  const triclinic_cell<T>& cell, std::uint64_t step) {
-  const mat3<T>& h = cell.h();
-  const double lx = double(h(0, 0)), ly = double(h(1, 1)), lz = double(h(2, 2));
-  const double xy = double(h(0, 1)), xz = double(h(0, 2)), yz = double(h(1, 2));
-  const double xlo = std::min({0.0, xy, xz, xy + xz}), xhi = lx + std::max({0.0, xy, xz, xy + xz});
-  const double ylo = std::min(0.0, yz), yhi = ly + std::max(0.0, yz);
   std::string out;
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ENTRIES\n%zu\n"
-                "ITEM: BOX BOUNDS xy xz yz pp pp pp\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n"
-                "%.17g %.17g %.17g\n"
-                "ITEM: ENTRIES id1 id2 bx by bz fnx fny fnz ftx fty ftz\n",
-                static_cast<unsigned long long>(step), contacts.size(), xlo, xhi, xy, ylo, yhi, xz,
-                0.0, lz, yz);
+  std::snprintf(buf, sizeof buf, "ITEM: TIMESTEP\n%llu\nITEM: NUMBER OF ENTRIES\n%zu\n",
+                static_cast<unsigned long long>(step), contacts.size());
   out += buf;
+  out += detail::lammps_box_bounds(cell);
+  out += "ITEM: ENTRIES id1 id2 bx by bz fnx fny fnz ftx fty ftz\n";
   for (const auto& c : contacts) {
     std::snprintf(
         buf, sizeof buf, "%llu %llu %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
