@@ -133,6 +133,75 @@ TEST_CASE("summarise: the steady window of a stationary constant_volume series, 
             .find("\"steady_state_found\": false") != std::string::npos);
 }
 
+namespace {
+
+/// A stress-controlled thermo.csv of 4096 production rows: phi and the shear rate noisy about
+/// 0.6 and 1e-3, each changed by `trend` (relative) over the run.
+std::filesystem::path stress_controlled_thermo(const char* name, double trend) {
+  const auto path = scratch(name);
+  gdem::run::thermo_writer out;
+  out.create(path.string());
+  std::mt19937_64 g(11);
+  std::normal_distribution<double> noise;
+  gdem::run::thermo_sample s;
+  s.phase = 1;
+  s.p = 1e-3;
+  s.sigma = s.p * gdem::mat3<double>::Identity();
+  s.sigma(0, 1) = s.sigma(1, 0) = -3e-4;
+  s.z = s.z2 = 5;
+  const std::size_t n = 4096;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = double(i) / double(n - 1);
+    s.step = 10 * i;
+    s.time = 0.1 * double(i);
+    s.phi = 0.6 * (1 - trend * u) + 1e-3 * noise(g);
+    s.f(0, 1) += 0.1 * 1e-3 * (1 + trend * u + 0.1 * noise(g));
+    out.write(s);
+  }
+  out.close();
+  return path;
+}
+
+double number(const gdem::io::json& j) {
+  return std::stod(j.dump());
+}
+bool flag(const gdem::io::json& j) {
+  return j.dump().rfind("true", 0) == 0;
+}
+
+} // namespace
+
+TEST_CASE("summary.json reports the drift test on the watched series of its window") {
+  gdem::run::summary_options o; // stress-controlled: phi and the shear rate watched
+  auto trend = gdem::run::summarise_thermo(stress_controlled_thermo("trend.csv", 0.1).string(),
+                                           gdem::io::json::make_object(), o);
+  auto flat = gdem::run::summarise_thermo(stress_controlled_thermo("flat.csv", 0.0).string(),
+                                          gdem::io::json::make_object(), o);
+  CHECK(trend.dump().find("\"steady_state_found\": false") != std::string::npos);
+  CHECK(flat.dump().find("\"steady_state_found\": true") != std::string::npos);
+  for (const std::string name : {"phi", "shear_rate"}) {
+    CAPTURE(name);
+    auto dt = trend["steady"]["drift"][name];
+    auto df = flat["steady"]["drift"][name];
+    // phi falls and the rate grows by 10% over the run, 2.5% between the halves of the window
+    // (the second half of production, no steady start passing).
+    const double sign = name == "phi" ? -1 : 1;
+    CHECK(sign * number(dt["drift"]) > 2 * number(dt["drift_error"]));
+    CHECK(sign * number(dt["drift"]) > 0.01 * number(dt["mean_first"]));
+    CHECK(number(dt["mean_second"]) - number(dt["mean_first"]) ==
+          doctest::Approx(number(dt["drift"])));
+    CHECK_FALSE(flag(dt["steady"]));
+    CHECK(std::abs(number(df["drift"])) <= 2 * number(df["drift_error"]));
+    CHECK(number(df["drift_error"]) > 0);
+    CHECK(flag(df["steady"]));
+    CHECK(flag(df["plateau"]));
+  }
+  // Only the watched series are tested.
+  const std::string text = flat["steady"]["drift"].dump();
+  CHECK(text.find("\"p\"") == std::string::npos);
+  CHECK(text.find("\"sigma_xy\"") == std::string::npos);
+}
+
 TEST_CASE("dump_writer: whole frames of every particle") {
   auto sim = sheared_packing();
   const auto path = scratch("dump.lammpstrj");

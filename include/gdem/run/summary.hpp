@@ -5,6 +5,8 @@
 // halves of the tail within two standard errors, with a blocking plateau, which needs halves of
 // a few hundred correlation times of the slowest watched series); if no start passes, the second
 // half of production is used and steady_state_found = false.
+// Drift: steady.drift.<series> is gdem::test_drift on each watched series over that window
+// (shear_rate: the per-interval rates of F_xy); null means and errors when a half is too short.
 // Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
 // (gdem::block_average; plateau_found says whether every such series reached a plateau).
 // Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -
@@ -90,6 +92,40 @@ inline bool put_scalar_series(io::json& out, const std::vector<thermo_sample>& w
   put("Na0_over_Z2", [](const thermo_sample& s) { return s.z2 > 0 ? s.na0 / s.z2 : 0.0; });
   put("sigma_xy", [](const thermo_sample& s) { return s.sigma(0, 1); });
   return plateau;
+}
+
+/// steady.drift.<name>: gdem::test_drift (default options) on each watched series of the window.
+inline void put_drift(io::json& out, const std::vector<thermo_sample>& w,
+                      const steady_signals& watch) {
+  const steady_state_options opt;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> t, phi, fxy, p, sxy;
+  for (const auto& s : w) {
+    t.push_back(s.time);
+    phi.push_back(s.phi);
+    fxy.push_back(s.f(0, 1));
+    p.push_back(s.p);
+    sxy.push_back(s.sigma(0, 1));
+  }
+  auto put = [&](const char* name, const std::vector<double>& x) {
+    const auto d = test_drift(x, opt);
+    const bool judged = x.size() / 2 >= std::max<std::size_t>(opt.min_samples, 2);
+    io::json& j = out["steady"]["drift"][name];
+    j["mean_first"] = judged ? d.mean_first : nan;
+    j["mean_second"] = judged ? d.mean_second : nan;
+    j["drift"] = judged ? d.drift : nan;
+    j["drift_error"] = judged ? d.drift_error : nan;
+    j["plateau"] = d.plateau_second;
+    j["steady"] = d.steady;
+  };
+  if (watch.phi)
+    put("phi", phi);
+  if (watch.shear_rate)
+    put("shear_rate", interval_rates(t, fxy));
+  if (watch.pressure)
+    put("p", p);
+  if (watch.shear_stress)
+    put("sigma_xy", sxy);
 }
 
 /// Mean of a matrix field over [first, last).
@@ -192,6 +228,7 @@ inline io::json summarise(const std::vector<thermo_sample>& all, const io::json&
   out["steady_start_step"] = w.front().step;
   out["samples"] = w.size();
   const bool plateau = detail::put_scalar_series(out, w);
+  detail::put_drift(out, w, o.watch);
 
   // Rheology from window averages, errors from sub-blocks.
   rheology_options<double> ro;
