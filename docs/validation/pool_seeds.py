@@ -4,7 +4,8 @@
 usage: pool_seeds.py STUDY_CSV
 Points are grouped by their name without the seed (e.g. seed1_cell_mass0 -> cell_mass0), so a
 study that sweeps another key keeps its values apart.
-Flowing, completed points only. Pooled value: the mean over seeds; error: the larger of the
+Completed points of regime flowing only (a study.csv without the regime column: summary.json's
+flowing flag). Pooled value: the mean over seeds; error: the larger of the
 propagated standard error and half the seed-to-seed spread. At mu_s = 0 and 0.3 the paper's
 curves (docs/theory.md §7) at the pooled I are given beside.
 """
@@ -30,7 +31,8 @@ def f(m, e, d):
 
 def main():
     rows = [r for r in csv.DictReader(open(sys.argv[1]))
-            if r["status"] == "completed" and r["flowing"] == "true"]
+            if r["status"] == "completed"
+            and (r.get("regime") or ("flowing" if r["flowing"] == "true" else "")) == "flowing"]
     groups = collections.defaultdict(list)
     for r in rows:
         rest = re.sub(r"_?seed\d+_?", "_", r["point"]).strip("_")

@@ -4,9 +4,11 @@ point.ini, run/thermo.csv (synthetic production series) and run/summary.json.
 
   fixture_points.py DIR NAME:MU_S:TAU:SEED:N:P:KIND ...
 
-KIND: steady (certified steady), stationary (not certified, phi and I without drift), runaway
-(phi falling, I growing), unsteady (phi rising, I falling), arrested, failed (gdem-run's runaway
-diagnosis, no summary)."""
+KIND: steady (certified steady), stationary (not certified, phi and I without drift), small
+(not certified, phi falling by 0.35% and I growing by 2% between the window's halves, beyond
+their errors), noisy (phi falling by 3% within its large drift error), runaway (phi falling,
+I growing), unsteady (phi rising, I falling), arrested, failed (gdem-run's runaway diagnosis, no
+summary); legacy-KIND: KIND with a summary without steady.drift (an older gdem-run)."""
 import json
 import os
 import random
@@ -17,6 +19,9 @@ HEADER = ("step,time,phase,phi,p,sigma_xx,sigma_yy,sigma_zz,sigma_xy,sigma_xz,si
           "F_xx,F_xy,F_xz,F_yx,F_yy,F_yz,F_zx,F_zy,F_zz,contacts,touching,Z,Z2,Na0,E_kin,volume,"
           "flips,rebuilds,A_xx,A_xy,A_xz,A_yy,A_yz,A_zz").split(",")
 ROWS, EVERY, START = 400, 100, 20000  # production rows, steps between them, window start
+TRENDS = {"runaway": (-0.12, 6.0), "unsteady": (0.04, -0.6), "small": (-0.008, 0.1),
+          "noisy": (-0.06, 0.0)}  # changes of phi (absolute) and I (relative) over the rows
+RATE_PER_I = 2.0  # the shear rate the fixture's summaries report per unit I
 
 
 def series(kind, tau, rng):
@@ -25,10 +30,18 @@ def series(kind, tau, rng):
     phi, inertial = [], []
     for k in range(ROWS):
         u = k / (ROWS - 1)
-        a = {"runaway": (-0.05, 1.0), "unsteady": (0.01, -0.4)}.get(kind, (0.0, 0.0))
+        a = TRENDS.get(kind, (0.0, 0.0))
         phi.append(0.58 - 0.2 * i0 + a[0] * u + rng.gauss(0, 1e-3))
         inertial.append(max(1e-4, i0 * (1 + a[1] * u) + rng.gauss(0, 0.02 * i0)))
     return phi, inertial
+
+
+def drift(x, error):
+    """steady.drift.<series> of gdem-run's summary for the window x: means of its halves."""
+    h = len(x) // 2
+    m1, m2 = sum(x[:h]) / h, sum(x[len(x) - h:]) / h
+    return {"mean_first": m1, "mean_second": m2, "drift": m2 - m1, "drift_error": error,
+            "plateau": False, "steady": abs(m2 - m1) <= 2 * error}
 
 
 def main():
@@ -52,6 +65,8 @@ def main():
                 for k, v in params.items():
                     if k.startswith(sec + "."):
                         f.write(f"{k.split('.')[1]} = {v}\n")
+        legacy = kind.startswith("legacy-")
+        kind = kind[len("legacy-"):] if legacy else kind
         if kind == "failed":
             with open(os.path.join(folder, "run", "run.json"), "w") as f:
                 json.dump({"status": "failed", "diagnosis": "runaway dilation at step 30000: phi "
@@ -80,6 +95,12 @@ def main():
                           mu2={"mean": 0.1 + 0.3 * i ** 0.8, "stderr": 0.004},
                           mu3={"mean": -0.06 * i ** 1.0, "stderr": 0.002},
                           Z2={"mean": 4.5 - 5 * i, "stderr": 0.02})
+        if not legacy:
+            i0 = sum(inertial[w]) / len(inertial[w])
+            steady["drift"] = {
+                "phi": drift(phi[w], 0.01 if kind == "noisy" else 1.4e-4),
+                "shear_rate": drift([RATE_PER_I * v for v in inertial[w]],
+                                    RATE_PER_I * 0.003 * i0)}
         summary = {"parameters": params, "steady_state_found": kind == "steady",
                    "steady_state_watched": ["phi", "shear_rate"], "steady_start_step": START,
                    "samples": ROWS - START // EVERY + 1, "plateau_found": False,
