@@ -69,6 +69,7 @@ struct config {
   std::string initial_state;          ///< LAMMPS data or gdem state file a new run starts from
   std::uint64_t checkpoint_every = 0; ///< steps between state_checkpoint.txt writes (0 = never)
   bool allow_overlap = false;         ///< run on when the largest overlap exceeds the bound
+  bool summarise_only = false;        ///< rewrite run.output/summary.json from its thermo.csv
   std::uint64_t dump_every = 0;       ///< steps between dump.lammpstrj frames (0 = none)
   bool dump_contacts = false;         ///< a contacts.<step>.lammpstrj file per dump frame
   std::string config_file;
@@ -258,7 +259,10 @@ inline po::options_description describe(config& c, const catalogue& cat) {
      "vector, normal and tangential contact force); needs run.dump_every > 0")
     ("run.allow_overlap", po::value(&c.allow_overlap)->default_value(c.allow_overlap),
      "run on (with a warning in run.json) when the largest overlap at the start of production "
-     "exceeds 5% of the mean diameter, instead of refusing");
+     "exceeds 5% of the mean diameter, instead of refusing")
+    ("run.summarise_only", po::value(&c.summarise_only)->default_value(c.summarise_only),
+     "run nothing: rewrite summary.json of the completed run in run.output from its thermo.csv "
+     "with this build's statistics (pass the run's own config)");
   // clang-format on
   return d;
 }

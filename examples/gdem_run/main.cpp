@@ -71,6 +71,29 @@ void validate_system(const config& c, const setup& su) {
   su.cell.check_cutoff(cutoff, "neighbour.cutoff");
 }
 
+/// The summary of the run's thermo.csv (steady window, means and errors) under this build.
+gdem::io::json summarise(const config& c, const setup& su, const gdem::io::json& parameters) {
+  gdem::run::summary_options so;
+  so.diameter = su.mean_diameter;
+  so.density = c.density;
+  with_entry<ensemble_table>(c.type, [&](auto e) { so.watch = decltype(e)::steady; });
+  return gdem::run::summarise_thermo((fs::path(c.output) / "thermo.csv").string(), parameters, so);
+}
+
+/// run.summarise_only: summary.json of a completed run rewritten from its thermo.csv; nothing
+/// else is read or written.
+int summarise_only(const config& c, const setup& su) {
+  const fs::path dir(c.output);
+  if (!fs::is_regular_file(dir / "state_final.txt") || !fs::is_regular_file(dir / "thermo.csv"))
+    throw gdem::parameter_error("run.summarise_only",
+                                "run.output '" + c.output +
+                                    "' holds no completed run (state_final.txt and thermo.csv)");
+  gdem::io::write_atomically((dir / "summary.json").string(),
+                             summarise(c, su, parameters_json(c)).dump());
+  std::fprintf(stdout, "gdem-run: summary.json of %s rewritten\n", c.output.c_str());
+  return 0;
+}
+
 /// Bytes per particle of a run, measured as the peak resident size of gdem-run over N
 /// (docs/gdem-run.md, "Memory"), with a margin.
 constexpr double bytes_per_particle = 4096;
@@ -117,6 +140,8 @@ int main(int argc, char** argv) {
   try {
     if (!parse(argc, argv, cfg, cat, std::cout))
       return 0;
+    if (cfg.summarise_only)
+      return summarise_only(cfg, make_setup(cfg));
     check_memory(cfg);
     su = make_setup(cfg);
     validate_system(cfg, su);
@@ -188,13 +213,8 @@ int main(int argc, char** argv) {
     run_law(ctx);
     ctx.thermo.close();
     gdem::io::write_checkpoint(ctx.out("state_final.txt").string(), ctx.good);
-    gdem::run::summary_options so;
-    so.diameter = su.mean_diameter;
-    so.density = cfg.density;
-    with_entry<ensemble_table>(cfg.type, [&](auto e) { so.watch = decltype(e)::steady; });
-    const gdem::io::json summary =
-        gdem::run::summarise_thermo(ctx.out("thermo.csv").string(), meta["parameters"], so);
-    gdem::io::write_atomically(ctx.out("summary.json").string(), summary.dump());
+    gdem::io::write_atomically(ctx.out("summary.json").string(),
+                               summarise(cfg, su, meta["parameters"]).dump());
     meta["status"] = "completed";
     ctx.write_meta();
   } catch (const interrupted& e) {
