@@ -15,6 +15,18 @@ check "progress on stderr" "grep -q 'steps/s' $tmp/err.txt"
 check "json parses" "python3 -c 'import json,sys; r=json.load(open(\"$tmp/a/run.json\")); s=json.load(open(\"$tmp/a/summary.json\")); assert r[\"status\"]==\"completed\"; assert \"tc\" in r[\"derived\"] and \"cell_mass_W_g\" in r[\"derived\"]; assert \"mean\" in s[\"steady\"][\"phi\"]'"
 "$run" --system.particles=120 --run.steps=10 --run.output="$tmp/a" --run.progress=none >/dev/null 2>&1
 check "re-run refused" "[ $? -eq 1 ]"
+# run.summarise_only rewrites summary.json from thermo.csv: the same bytes with the same build,
+# and nothing else touched; a folder without a completed run is refused naming the key.
+cp "$tmp/a/summary.json" "$tmp/summary_first.json"
+echo '{}' > "$tmp/a/summary.json"
+before=$(ls -l --time-style=+%s.%N "$tmp/a" | grep -v summary.json)
+"$run" --system.particles=120 --run.steps=600 --run.sample_every=50 --run.preparation_max_steps=3000 \
+  --run.checkpoint_every=500 --run.output="$tmp/a" --run.summarise_only=true >/dev/null 2>&1
+check "summarise_only exit 0" "[ $? -eq 0 ]"
+check "summarise_only: the same summary.json" "cmp -s $tmp/a/summary.json $tmp/summary_first.json"
+check "summarise_only: nothing else written" "[ \"\$(ls -l --time-style=+%s.%N $tmp/a | grep -v summary.json)\" = \"\$before\" ]"
+msg=$("$run" --run.output="$tmp/none" --run.summarise_only=true 2>&1 >/dev/null)
+check "summarise_only without a run: exit 1 naming the key" "[ $? -eq 1 ] && grep -q run.summarise_only <<<\"\$msg\""
 check "checkpoints keep springs and P_g" "head -1 $tmp/a/state_final.txt | grep -qx 'gdem_checkpoint 4' && grep -q '^cell_momentum ' $tmp/a/state_final.txt && grep -q '^contacts [1-9]' $tmp/a/state_final.txt"
 last=$(sed -n 's/^time .* step \([0-9]*\)$/\1/p' "$tmp/a/state_final.txt")
 "$run" --run.restart="$tmp/a/state_final.txt" --run.steps=800 --run.sample_every=50 \
