@@ -69,18 +69,24 @@ namespace detail {
 using sample_getter = std::function<double(const thermo_sample&)>;
 using rheology_getter = std::function<double(const rheology<double>&)>;
 
+/// The series the steady-state test may watch, from the samples (f_xy: current_frame_shear).
+struct watched_series {
+  std::vector<double> t, phi, fxy, p, sxy;
+  explicit watched_series(const std::vector<thermo_sample>& all) : fxy(current_frame_shear(all)) {
+    for (const auto& s : all) {
+      t.push_back(s.time);
+      phi.push_back(s.phi);
+      p.push_back(s.p);
+      sxy.push_back(s.sigma(0, 1));
+    }
+  }
+  run_series<double> view() const { return {t, phi, fxy, p, sxy}; }
+};
+
 /// The first sample of the steady window, if the watched series certify one.
 inline std::optional<std::size_t> steady_window_start(const std::vector<thermo_sample>& all,
                                                       const steady_signals& watch) {
-  std::vector<double> t, phi, p, sxy;
-  for (const auto& s : all) {
-    t.push_back(s.time);
-    phi.push_back(s.phi);
-    p.push_back(s.p);
-    sxy.push_back(s.sigma(0, 1));
-  }
-  const std::vector<double> fxy = current_frame_shear(all);
-  return steady_state_start(run_series<double>{t, phi, fxy, p, sxy}, watch);
+  return steady_state_start(watched_series(all).view(), watch);
 }
 
 /// steady.<name> for the scalar series of the window; true when every one has a plateau.
@@ -111,14 +117,7 @@ inline void put_drift(io::json& out, const std::vector<thermo_sample>& w,
                       const steady_signals& watch) {
   const steady_state_options opt;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> t, phi, p, sxy;
-  for (const auto& s : w) {
-    t.push_back(s.time);
-    phi.push_back(s.phi);
-    p.push_back(s.p);
-    sxy.push_back(s.sigma(0, 1));
-  }
-  const std::vector<double> fxy = current_frame_shear(w);
+  const watched_series ws(w);
   auto put = [&](const char* name, const std::vector<double>& x) {
     const auto d = test_drift(x, opt);
     const bool judged = x.size() / 2 >= std::max<std::size_t>(opt.min_samples, 2);
@@ -131,13 +130,13 @@ inline void put_drift(io::json& out, const std::vector<thermo_sample>& w,
     j["steady"] = d.steady;
   };
   if (watch.phi)
-    put("phi", phi);
+    put("phi", ws.phi);
   if (watch.shear_rate)
-    put("shear_rate", interval_rates(t, fxy));
+    put("shear_rate", interval_rates(ws.t, ws.fxy));
   if (watch.pressure)
-    put("p", p);
+    put("p", ws.p);
   if (watch.shear_stress)
-    put("sigma_xy", sxy);
+    put("sigma_xy", ws.sxy);
 }
 
 /// Mean of a matrix field over [first, last).
