@@ -4,12 +4,7 @@
 # the same state_final.txt and thermo.csv, byte for byte, as the uninterrupted run, for
 # constant_stress and constant_volume on one and two threads.
 # usage: driver_cli_restart.sh /path/to/gdem-run
-set -u
-run=$1
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-pass=0 fail=0
-check() { if eval "$2"; then pass=$((pass+1)); else echo "FAIL: $1"; fail=$((fail+1)); fi; }
+source "$(dirname "$0")/common.sh"
 exact() { python3 -c "import json; print(json.load(open('$1/run.json'))['restart_result']['exact'])"; }
 
 # straight vs killed-and-resumed: name phase rows args... (kill after `rows` rows of `phase`;
@@ -61,5 +56,4 @@ expect="table driver.jammed_window real 40 3"
 compare "stress.jamming" 0 42 --system.particles=1500 --neighbour.strategy=verlet_list \
   --run.sample_every=100 --run.steps=100 --run.preparation_max_steps=10000
 expect=""
-echo "$pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish

@@ -7,12 +7,7 @@
 # the figures' caption and left out of the calibration, while arrested points are kept
 # (gdem-calibrate lists them), marked ARR with the steps they ran.
 #   study_classify.sh GDEM_STUDY SOURCE_DIR
-set -euo pipefail
-study=$1
-src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$(dirname "$0")/common.sh"
 d=$work/study
 python3 "$src/tests/study/fixture_points.py" "$d" \
   steady:0.3:0.5:1:1000:1e-4:steady flow:0.3:0.45:1:1000:1e-4:stationary \

@@ -3,12 +3,7 @@
 # a gdem-study run): each figure is written as a PNG and a PDF that parse, with its caption; a
 # folder without study.csv is refused.
 #   study_plot.sh GDEM_STUDY SOURCE_DIR
-set -euo pipefail
-study=$1
-src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$(dirname "$0")/common.sh"
 cp "$src"/tests/study/fixture/study.csv "$src"/tests/study/fixture/calibration.json "$work"/
 "$study" plot "$work" >"$work/out.txt" || fail "plot exit $?"
 python3 - "$work/figures" <<'PY' || fail "a figure does not parse"

@@ -4,12 +4,7 @@
 # the intended points, with the right configs); bad sections are refused with their name;
 # examples/studies/paper.ini expands to its 48 points. Needs no gdem-run (emit only writes files).
 #   study_sweep.sh GDEM_STUDY SOURCE_DIR
-set -euo pipefail
-study=$1
-src=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
+source "$(dirname "$0")/common.sh"
 export GDEM_RUN=/nonexistent GDEM_CALIBRATE=/nonexistent
 
 cat >"$work/two.ini" <<'INI'
