@@ -69,6 +69,11 @@ if(GDEM_BUILD_EXAMPLES)
                                   ${PROJECT_SOURCE_DIR}/scripts/gdem-study $<TARGET_FILE:gdem-run>
                                   $<TARGET_FILE:gdem-calibrate> ${PROJECT_SOURCE_DIR})
   set_tests_properties(study_cli PROPERTIES TIMEOUT 600)
+  # until_steady: continuations in place, byte for byte a longer run, also through run-point.
+  add_test(NAME study_extend COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_extend.sh
+                                     ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR}
+                                     $<TARGET_FILE:gdem-run> $<TARGET_FILE:gdem-calibrate>)
+  set_tests_properties(study_extend PROPERTIES TIMEOUT 300)
 endif()
 add_test(NAME study_plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_plot.sh
                                  ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})

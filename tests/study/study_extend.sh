@@ -1,0 +1,82 @@
+#!/usr/bin/env bash
+# gdem-study's until_steady: a flowing point that is not certified steady continues in place,
+# doubling its production steps up to max_steps, and ends with the thermo.csv and state_final.txt
+# of a run of max_steps from the start; an arrested point does not continue; a second run does
+# nothing; run-point (the SLURM and GNU parallel path) continues the same way, and a continuation
+# interrupted by SIGTERM resumes to the same bytes.
+#   study_extend.sh GDEM_STUDY SOURCE_DIR GDEM_RUN GDEM_CALIBRATE
+source "$(dirname "$0")/common.sh"
+export GDEM_RUN=$(realpath "$3") GDEM_CALIBRATE=$4
+
+cat >"$work/ext.ini" <<'INI'
+[study]
+name = ext
+tau_over_p = 0.2, 0.6
+mu_s = 0.3
+p = 1e-4
+seeds = 1
+N = 200
+steps = 6000
+max_steps = 24000
+until_steady = true
+
+[run]
+sample_every = 50
+checkpoint_every = 1000
+preparation_max_steps = 20000
+INI
+sed -e 's/^steps = 6000/steps = 24000/' -e '/until_steady/d' "$work/ext.ini" >"$work/ref.ini"
+"$study" run "$work/ref.ini" --out "$work/ref" --jobs 2 >/dev/null 2>"$work/ref.err" ||
+  { cat "$work/ref.err"; fail "reference run exit $?"; }
+
+same_as_ref() {  # same_as_ref DIR: the flowing point's outputs are those of the reference run
+  for f in thermo.csv state_final.txt; do
+    cmp "$1/points/tau0.6/run/$f" "$work/ref/points/tau0.6/run/$f" ||
+      fail "$1: tau0.6's $f differs from a run of 24000 steps"
+  done
+}
+
+"$study" run "$work/ext.ini" --out "$work/a" --jobs 2 >"$work/a.out" 2>"$work/a.err" ||
+  { cat "$work/a.err"; fail "run exit $?"; }
+for s in 12000 24000; do
+  grep -q "point tau0.6: not certified steady; continuing to $s steps" "$work/a.err" ||
+    { cat "$work/a.err"; fail "tau0.6 was not continued to $s steps"; }
+done
+[ "$(grep -c '^\$ ' "$work/a/points/tau0.2/gdem-run.log")" = 1 ] || fail "the arrested point continued"
+grep -q '^tau0.2,.*,arrested,' "$work/a/study.csv" || fail "tau0.2 is not arrested"
+grep -q '^tau0.6,completed,.*,24000,' "$work/a/study.csv" || fail "study.csv's steps are not 24000"
+same_as_ref "$work/a"
+
+logs=$(cat "$work"/a/points/*/gdem-run.log | md5sum)
+"$study" run "$work/ext.ini" --out "$work/a" --jobs 2 >/dev/null 2>"$work/a2.err" || fail "rerun exit $?"
+grep -q "2 finished, 0 to run" "$work/a2.err" || { cat "$work/a2.err"; fail "the rerun did not skip"; }
+[ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "the rerun started gdem-run"
+
+# run-point, with the last continuation stopped by SIGTERM half-way, then resumed.
+cat >"$work/stop.sh" <<SH
+#!/usr/bin/env bash
+# gdem-run, stopped by SIGTERM once the continuation to 24000 steps has written 60 rows
+rows=\$(wc -l <points/tau0.6/run/thermo.csv 2>/dev/null || echo 0)
+"$GDEM_RUN" "\$@" &
+pid=\$!
+if [[ " \$* " == *" --run.steps=24000 "* ]]; then
+  while kill -0 \$pid 2>/dev/null; do
+    [ "\$(wc -l <points/tau0.6/run/thermo.csv)" -gt \$((rows + 60)) ] && { kill -TERM \$pid; break; }
+    sleep 0.02
+  done
+fi
+wait \$pid
+SH
+chmod +x "$work/stop.sh"
+"$study" emit parallel "$work/ext.ini" --out "$work/b" >/dev/null || fail "emit exit $?"
+set +e
+GDEM_RUN=$work/stop.sh "$study" run-point "$work/b" tau0.6 >"$work/b1.out" 2>&1
+rc=$?
+set -e
+[ $rc = 143 ] || { cat "$work/b1.out"; fail "the stopped run-point exit $rc, not 143"; }
+grep -q "continuing to 24000 steps" "$work/b1.out" || { cat "$work/b1.out"; fail "no continuation"; }
+"$study" run-point "$work/b" tau0.6 >"$work/b2.out" 2>&1 || { cat "$work/b2.out"; fail "resume exit $?"; }
+grep -q -- "--run.restart=points/tau0.6/run/state_checkpoint.txt --run.steps=24000" \
+  "$work/b/points/tau0.6/gdem-run.log" || fail "the resume did not continue the checkpoint"
+same_as_ref "$work/b"
+echo "study_extend: ok"
