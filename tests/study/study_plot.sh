@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # gdem-study plot on a fixed study folder (tests/study/fixture: study.csv and calibration.json of
 # a gdem-study run): each figure is written as a PNG and a PDF that parse, with its caption; a
-# folder without study.csv is refused.
+# folder without study.csv is refused; two folders plotted together (--out) are the folder
+# holding both.
 #   study_plot.sh GDEM_STUDY SOURCE_DIR
 source "$(dirname "$0")/common.sh"
 cp "$src"/tests/study/fixture/study.csv "$src"/tests/study/fixture/calibration.json "$work"/
@@ -33,6 +34,15 @@ for stem in ("friction_and_phi", "normal_stress_differences", "fabric"):
 print("figures parse")
 PY
 grep -q "figures: .*friction_and_phi.png" "$work/out.txt" || fail "plot does not say where the figures are"
+# Two folders plotted together are the one folder that holds both: the same caption.
+mkdir "$work/h1" "$work/h2" "$work/both"
+{ head -4 "$work/study.csv"; } >"$work/h1/study.csv"
+{ head -1 "$work/study.csv"; tail -n +5 "$work/study.csv"; } >"$work/h2/study.csv"
+cp "$work/calibration.json" "$work/h1/"
+"$study" plot "$work/h1" "$work/h2" --out "$work/both" >/dev/null || fail "plot of two folders exit $?"
+cmp "$work/figures/caption.txt" "$work/both/figures/caption.txt" ||
+  fail "two folders plotted together differ from the folder holding both"
+[ -s "$work/both/figures/fabric.png" ] && [ ! -e "$work/h1/figures" ] || fail "--out not honoured"
 mkdir "$work/empty"
 set +e
 "$study" plot "$work/empty" 2>"$work/err.txt"
