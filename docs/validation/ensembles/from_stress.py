@@ -1,0 +1,127 @@
+#!/usr/bin/env python3
+"""The constant_volume study at the state points a constant_stress study reached, and the
+comparison of the two (docs/validation.md, "Ensemble equivalence").
+
+  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] > cv.ini
+  python3 docs/validation/ensembles/from_stress.py compare DIR CV_DIR
+
+write: for each tau/p, the seeds of DIR's points are pooled: phi and the imposed
+dv_x/dy = 2 gamma_dot (gamma_dot = |D|, summary.json's, so that |D| matches) become one
+constant_volume point with DIR's friction, N and sample interval, run until its stress is
+certified steady (until_steady watches p and sigma_xy under constant_volume).
+compare: each constant_volume point beside the constant_stress tau/p it came from: p / p_ext,
+mu_1 and I with their errors and z = difference / combined error.
+DIR may be a study folder (points/NAME/run/summary.json) or a folder of committed summaries
+(summaries/NAME.json).
+"""
+import configparser
+import csv
+import json
+import math
+import os
+import sys
+
+
+def summaries(d):
+    """{point name: summary.json} of a study folder or of a summaries/ folder."""
+    out = {}
+    pts = os.path.join(d, "points")
+    if os.path.isdir(pts):
+        for n in sorted(os.listdir(pts)):
+            f = os.path.join(pts, n, "run", "summary.json")
+            if os.path.isfile(f):
+                out[n] = json.load(open(f))
+    sm = os.path.join(d, "summaries")
+    if os.path.isdir(sm):
+        for f in sorted(os.listdir(sm)):
+            if f.endswith(".json"):
+                out.setdefault(f[:-5], json.load(open(os.path.join(sm, f))))
+    return out
+
+
+def value(s, key):
+    v = (s.get("steady") or {}).get(key) or {}
+    m, e = v.get("mean"), v.get("stderr")
+    return (m, e if isinstance(e, (int, float)) else 0.0) if isinstance(m, (int, float)) else None
+
+
+def pool(vals):
+    """Mean of the seeds; error the larger of the propagated one and half their spread."""
+    m = sum(v for v, _ in vals) / len(vals)
+    prop = math.sqrt(sum(e * e for _, e in vals)) / len(vals)
+    return m, max(prop, (max(v for v, _ in vals) - min(v for v, _ in vals)) / 2)
+
+
+def by_tau(d):
+    """{tau/p: [summary, ...]} of the flowing points of a constant_stress folder."""
+    out = {}
+    for s in summaries(d).values():
+        prm = s.get("parameters") or {}
+        if s.get("flowing") and prm.get("ensemble.type", "constant_stress") == "constant_stress":
+            out.setdefault(float(prm["ensemble.shear_stress_ratio"]), []).append(s)
+    return out
+
+
+def write(d, taus):
+    pts = by_tau(d)
+    rows = []
+    for t in taus:
+        ss = pts.get(t)
+        if not ss:
+            sys.exit(f"{d}: no flowing constant_stress point at tau/p = {t:g}")
+        phi = pool([value(s, "phi") for s in ss])
+        rate = pool([value(s, "gamma_dot") for s in ss])
+        rows.append((t, phi[0], 2 * rate[0], len(ss)))
+    prm = next(iter(pts.values()))[0]["parameters"]
+    print(f"# constant_volume at the (phi, dv_x/dy = 2 |D|) that constant_stress reached in {d}")
+    print("# (seeds pooled): " + "; ".join(f"tau/p {t:g} -> phi {p:.5f}, dv_x/dy {r:.6g} "
+                                           f"({n} seeds)" for t, p, r, n in rows))
+    print("#   python3 docs/validation/ensembles/from_stress.py write DIR "
+          + " ".join(f"{t:g}" for t in taus))
+    print("\n[study]")
+    print(f"name = ensembles_mu{float(prm['contact.friction']):g}")
+    print(f"mu_s = {prm['contact.friction']}")
+    print(f"N = {prm['system.particles']}")
+    print("seeds = 1")
+    print("target_strain = 40\nmin_steps = 400000\nmax_steps = 6000000\nuntil_steady = true")
+    print("\n[ensemble]\ntype = constant_volume")
+    print("volume_fraction = " + ", ".join(f"{p:.5f}" for _, p, _, _ in rows))
+    print(f"shear_rate = {rows[0][2]:.6g}")
+    print(f"\n[run]\nsample_every = {prm.get('run.sample_every', 100)}")
+    for _, p, r, _ in rows[1:]:
+        print(f"\n[study ensemble.volume_fraction={p:.5f}]\nensemble.shear_rate = {r:.6g}")
+
+
+def compare(d, cv):
+    pts = by_tau(d)
+    print("| mu_s | tau/p | phi | dv_x/dy | p / p_ext CS / CV (z) | mu_1 CS / CV (z) | I CS / CV (z) | CV certified |")
+    print("| --- " * 8 + "|")
+    for n, s in summaries(cv).items():
+        prm = s.get("parameters") or {}
+        phi, rate = float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"])
+        best = None
+        for t, ss in pts.items():
+            p = pool([value(x, "phi") for x in ss])[0]
+            if best is None or abs(p - phi) < abs(best[1] - phi):
+                best = (t, p, ss)
+        t, _, ss = best
+        pext = float(ss[0]["parameters"]["ensemble.pressure"])
+        cells = [prm["contact.friction"], f"{t:g}", f"{phi:.5f}", f"{rate:.4g}"]
+        for key, scale in (("p", 1 / pext), ("mu1", 1), ("I", 1)):
+            a = pool([value(x, key) for x in ss])
+            b = value(s, key)
+            a = (a[0] * scale, a[1] * scale)
+            b = (b[0] * scale, b[1] * scale)
+            z = (b[0] - a[0]) / math.hypot(a[1], b[1]) if math.hypot(a[1], b[1]) > 0 else float("nan")
+            cells.append(f"{a[0]:.4f}({a[1]:.4f}) / {b[0]:.4f}({b[1]:.4f}) ({z:+.1f})")
+        cells.append("yes" if s.get("steady_state_found") and s.get("plateau_found") else "no")
+        print("| " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) >= 4 and sys.argv[1] == "write":
+        write(sys.argv[2], [float(x) for x in sys.argv[3:]])
+    elif len(sys.argv) == 4 and sys.argv[1] == "compare":
+        compare(sys.argv[2], sys.argv[3])
+    else:
+        sys.exit(__doc__)
