@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <string>
@@ -104,8 +105,9 @@ TEST_CASE("thermo_writer: header and whole rows; production rows read back, prep
 
 TEST_CASE("summarise: the steady window of a stationary constant_volume series, every key") {
   std::vector<gdem::run::thermo_sample> all(4096);
-  std::mt19937_64 g(5);
+  std::mt19937_64 g(5), gf(7);
   std::normal_distribution<double> noise;
+  const double pi = std::numbers::pi;
   for (std::size_t i = 0; i < all.size(); ++i) {
     auto& s = all[i];
     s.step = 10 * i;
@@ -117,10 +119,16 @@ TEST_CASE("summarise: the steady window of a stationary constant_volume series, 
     s.sigma(0, 1) = s.sigma(1, 0) = -3e-4 * (1 + 0.05 * noise(g));
     s.f(0, 1) = 2e-3 * s.time; // L_xy = 2 gamma_dot
     s.z = s.z2 = 5;
+    // Fabric major axis at 105 deg from x, 30 deg from D's compressive axis (135 deg), noisy.
+    const double a = 0.05 * (1 + 0.05 * noise(gf)), alpha = 105 * pi / 180 + 0.05 * noise(gf);
+    s.fabric = gdem::mat3<double>::Identity() / 3;
+    s.fabric(0, 0) += a * std::cos(2 * alpha);
+    s.fabric(1, 1) -= a * std::cos(2 * alpha);
+    s.fabric(0, 1) = s.fabric(1, 0) = a * std::sin(2 * alpha);
   }
   gdem::run::summary_options o;
   o.watch = gdem::fixed_volume_signals;
-  const auto j = gdem::run::summarise(all, gdem::io::json::make_object(), o);
+  auto j = gdem::run::summarise(all, gdem::io::json::make_object(), o);
   const std::string text = j.dump();
   for (const char* key :
        {"\"parameters\"", "\"steady_state_found\": true", "\"steady_start_step\": 0",
@@ -128,6 +136,42 @@ TEST_CASE("summarise: the steady window of a stationary constant_volume series, 
         "\"stress_shear_ratio\"", "\"theta_c\"", "\"window\"", "\"plateau_found\""})
     CHECK_MESSAGE(text.find(key) != std::string::npos, key);
   CHECK(text.find("\"sigma_xy\"]") != std::string::npos);
+
+  // theta_c's error: the spread of the 16 sub-blocks' angles (each block's mean fabric against
+  // the constant D, major axis 0.5 atan2(2 A_xy, A_xx - A_yy)) over sqrt(16).
+  const double mean = std::stod(j["steady"]["theta_c"]["mean"].dump());
+  const double err = std::stod(j["steady"]["theta_c"]["stderr"].dump());
+  std::vector<double> theta;
+  for (std::size_t b = 0; b < 16; ++b) {
+    gdem::mat3<double> fb = gdem::mat3<double>::Zero();
+    for (std::size_t i = b * 256; i < (b + 1) * 256; ++i)
+      fb += all[i].fabric / 256;
+    const double major = 0.5 * std::atan2(2 * fb(0, 1), fb(0, 0) - fb(1, 1));
+    theta.push_back(std::abs(std::remainder(major - 135 * pi / 180, pi)) * 180 / pi);
+  }
+  double m = 0, s2 = 0;
+  for (double x : theta)
+    m += x / 16;
+  for (double x : theta)
+    s2 += (x - m) * (x - m);
+  const double expected = std::sqrt(s2 / 15 / 16);
+  MESSAGE("theta_c " << mean << " +- " << err << " deg (sub-blocks: " << expected << ")");
+  CHECK(mean == doctest::Approx(30).epsilon(0.01));
+  REQUIRE(std::isfinite(err));
+  CHECK(err > 0);
+  CHECK(err == doctest::Approx(expected).epsilon(1e-6));
+  // About the per-sample angle noise, 0.05 rad, over sqrt(4096) samples.
+  CHECK(err > 0.5 * 0.05 * 180 / pi / 64);
+  CHECK(err < 2 * 0.05 * 180 / pi / 64);
+  // Not flowing (no strain): theta_c and its error are null.
+  auto still = all;
+  for (auto& s : still)
+    s.f = gdem::mat3<double>::Identity();
+  auto js = gdem::run::summarise(still, gdem::io::json::make_object(), o);
+  CHECK(js["flowing"].dump() == "false\n");
+  CHECK(js["steady"]["theta_c"]["mean"].dump() == "null\n");
+  CHECK(js["steady"]["theta_c"]["stderr"].dump() == "null\n");
+
   o.watch = gdem::stress_controlled_signals;
   CHECK(gdem::run::summarise(all, gdem::io::json::make_object(), o)
             .dump()

@@ -13,6 +13,7 @@
 // Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -
 // t_start) (docs/theory.md §5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of averages; their
 // standard errors come from the spread of the same quantities over 16 contiguous sub-blocks.
+// theta_c: the mean fabric against the window's D, its error from each sub-block's fabric and D.
 // flowing: the window's engineering strain |Delta F_xy| exceeds 0.1 and I > 1e-5; otherwise the
 // rate-based ratios are null and the stress-based ones are reported.
 #pragma once
@@ -149,18 +150,27 @@ mat3<double> mean_of(It first, It last, F get) {
   return mat3<double>(m / double(std::max<std::size_t>(n, 1)));
 }
 
-/// The rheology of `nb` contiguous sub-blocks of the window (those compute_rheology accepts).
-inline std::vector<rheology<double>> sub_block_rheology(const std::vector<thermo_sample>& w,
-                                                        std::size_t nb,
-                                                        const rheology_options<double>& ro) {
-  std::vector<rheology<double>> blocks;
+/// The `nb` contiguous sub-blocks of the window that compute_rheology accepts: the rheology of
+/// each and theta_c [degrees] of its mean fabric against its D.
+struct sub_block_stats {
+  std::vector<rheology<double>> rheo;
+  std::vector<double> theta_c;
+};
+
+inline sub_block_stats sub_block_rheology(const std::vector<thermo_sample>& w, std::size_t nb,
+                                          const rheology_options<double>& ro) {
+  sub_block_stats blocks;
   for (std::size_t b = 0; b < nb; ++b) {
     const auto a0 = w.begin() + static_cast<long>(b * w.size() / nb);
     const auto a1 = w.begin() + static_cast<long>((b + 1) * w.size() / nb);
     const mat3<double> sb = mean_of(a0, a1, [](const thermo_sample& s) { return s.sigma; });
+    const mat3<double> fb = mean_of(a0, a1, [](const thermo_sample& s) { return s.fabric; });
     const mat3<double> lb = window_velocity_gradient(*a0, *(a1 - 1));
     try {
-      blocks.push_back(compute_rheology(sb, lb, ro));
+      const rheology<double> rb = compute_rheology(sb, lb, ro);
+      const double theta = to_degrees(misalignment_angle<double>(fb, rb.strain_rate));
+      blocks.rheo.push_back(rb);
+      blocks.theta_c.push_back(theta);
     } catch (const parameter_error&) {
     }
   }
@@ -168,7 +178,8 @@ inline std::vector<rheology<double>> sub_block_rheology(const std::vector<thermo
 }
 
 /// Standard error of g's mean over the sub-blocks (NaN with fewer than two).
-inline double block_error(const std::vector<rheology<double>>& blocks, const rheology_getter& g) {
+template <class T, class G>
+double block_error(const std::vector<T>& blocks, const G& g) {
   if (blocks.size() < 2)
     return std::numeric_limits<double>::quiet_NaN();
   double m = 0, s2 = 0;
@@ -258,11 +269,13 @@ inline io::json summarise(const std::vector<thermo_sample>& all, const io::json&
   out["strain_in_window"] = strain;
   out["plateau_found"] = plateau;
   const std::size_t nb = w.size() >= 2 * o.sub_blocks ? o.sub_blocks : 0;
-  detail::put_ratios(out, r, flowing, detail::sub_block_rheology(w, nb, ro));
-  // theta_c [degrees] from the mean fabric against the window's D.
+  const auto blocks = detail::sub_block_rheology(w, nb, ro);
+  detail::put_ratios(out, r, flowing, blocks.rheo);
+  // theta_c [degrees] from the mean fabric against the window's D, its error from the sub-blocks'.
   const double theta = flowing ? to_degrees(misalignment_angle<double>(fab, r.strain_rate)) : nan;
   out["steady"]["theta_c"]["mean"] = theta;
-  out["steady"]["theta_c"]["stderr"] = nan;
+  out["steady"]["theta_c"]["stderr"] =
+      flowing ? detail::block_error(blocks.theta_c, [](double x) { return x; }) : nan;
   out["window"]["t_start"] = w.front().time;
   out["window"]["t_end"] = w.back().time;
   out["window"]["dissipative"] = r.dissipative;
