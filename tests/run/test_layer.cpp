@@ -263,6 +263,30 @@ TEST_CASE("dump_writer: whole frames of every particle") {
   CHECK(lines[69 + 1] == "3");
 }
 
+TEST_CASE("window_velocity_gradient: a wandering F_yz does not tilt the mean L") {
+  // dF/dt = L F with L_xy = 5e-3 fixed and L_yz = +-e alternating in long stretches (mean 0):
+  // F_yz wanders while F_xy reaches ~700, as in a long stress-controlled run.
+  using m3 = gdem::mat3<double>;
+  std::vector<gdem::run::thermo_sample> all(4001);
+  const double rate = 5e-3, dt = 35.0, e = 2e-6;
+  m3 f = m3::Identity();
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    all[i].time = dt * double(i);
+    all[i].f = f;
+    m3 l = m3::Zero();
+    l(0, 1) = rate;
+    l(1, 2) = (i / 1000) % 2 == 0 ? e : -e;
+    f = m3((l * dt).exp()) * f;
+  }
+  const m3 l = gdem::run::window_velocity_gradient(all.begin(), all.end());
+  CHECK(l(0, 1) == doctest::Approx(rate).epsilon(1e-9));
+  CHECK(std::abs(l(0, 2)) < 1e-12);
+  CHECK(std::abs(l(1, 2)) < 1e-12);
+  // The end-to-end log, which the mean replaces, tilts L_xz by ~ L_xy * (mean drift of F_yz).
+  const m3 ends = m3(m3(all.back().f * all.front().f.inverse()).log()) / all.back().time;
+  CHECK(std::abs(ends(0, 2)) > 1e-2 * rate);
+}
+
 TEST_CASE("current_frame_shear: the slope is L_xy at large strain, where F_xy's is not") {
   // F = s (I + gamma e_x e_y^T): an isotropic breathing s of 1e-3 at gamma ~ 400, as in a long
   // stress-controlled run; L_xy = d gamma / dt exactly.

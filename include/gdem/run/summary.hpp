@@ -10,12 +10,12 @@
 // too short.
 // Scalar series (phi, p, Z2, Na0/Z2, ...): mean and Flyvbjerg–Petersen standard error
 // (gdem::block_average; plateau_found says whether every such series reached a plateau).
-// Rheology: from the window-averaged sigma and the window's L = log(F_end F_start^-1)/(t_end -
-// t_start) (docs/theory.md §5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of averages; their
-// standard errors come from the spread of the same quantities over 16 contiguous sub-blocks.
-// theta_c: the mean fabric against the window's D, its error from each sub-block's fabric and D.
-// flowing: the window's engineering strain |Delta F_xy| exceeds 0.1 and I > 1e-5; otherwise the
-// rate-based ratios are null and the stress-based ones are reported.
+// Rheology: from the window-averaged sigma and L (the time average of each sample interval's
+// log(F_{i+1} F_i^-1), docs/theory.md §5), so mu_1, mu_2, mu_3, N1/tau, N0/tau are ratios of
+// averages; their standard errors come from the spread of the same quantities over 16 contiguous
+// sub-blocks. theta_c: the mean fabric against the window's D, its error from each sub-block's
+// fabric and D. flowing: the window's engineering strain |Delta F_xy| exceeds 0.1 and I > 1e-5;
+// otherwise the rate-based ratios are null and the stress-based ones are reported.
 #pragma once
 
 #include "gdem/io/json.hpp"
@@ -45,13 +45,18 @@ struct summary_options {
   steady_signals watch = stress_controlled_signals; ///< the ensemble's free series
 };
 
-/// L over [a, b] from the continuous deformation gradient: log(F_b F_a^-1) / (t_b - t_a).
-inline mat3<double> window_velocity_gradient(const thermo_sample& a, const thermo_sample& b) {
-  const mat3<double> g = b.f * a.f.inverse();
-  const double dt = b.time - a.time;
-  if (!(dt > 0))
-    return mat3<double>::Zero();
-  return mat3<double>(g.log()) / dt;
+/// The mean L over the samples [first, last): the time average of each interval's
+/// log(F_{i+1} F_i^-1). Unlike log(F_last F_first^-1), it is not tilted by slow drifts of F's
+/// other shears (F_yz wandering by 0.1 over 700 units of F_xy adds ~0.05 L_xy to L_xz).
+template <class It>
+inline mat3<double> window_velocity_gradient(It first, It last) {
+  mat3<double> sum = mat3<double>::Zero();
+  if (last - first < 2)
+    return sum;
+  for (It i = first; i + 1 != last; ++i)
+    sum += mat3<double>(mat3<double>((i + 1)->f * i->f.inverse()).log());
+  const double dt = (last - 1)->time - first->time;
+  return dt > 0 ? mat3<double>(sum / dt) : mat3<double>::Zero();
 }
 
 /// The shear strain accumulated in the current configuration: g_0 = 0, g_{i+1} = g_i +
@@ -165,7 +170,7 @@ inline sub_block_stats sub_block_rheology(const std::vector<thermo_sample>& w, s
     const auto a1 = w.begin() + static_cast<long>((b + 1) * w.size() / nb);
     const mat3<double> sb = mean_of(a0, a1, [](const thermo_sample& s) { return s.sigma; });
     const mat3<double> fb = mean_of(a0, a1, [](const thermo_sample& s) { return s.fabric; });
-    const mat3<double> lb = window_velocity_gradient(*a0, *(a1 - 1));
+    const mat3<double> lb = window_velocity_gradient(a0, a1);
     try {
       const rheology<double> rb = compute_rheology(sb, lb, ro);
       const double theta = to_degrees(misalignment_angle<double>(fb, rb.strain_rate));
@@ -261,7 +266,7 @@ inline io::json summarise(const std::vector<thermo_sample>& all, const io::json&
   const auto fabric_of = [](const thermo_sample& s) { return s.fabric; };
   const mat3<double> sig = detail::mean_of(w.begin(), w.end(), sigma_of);
   const mat3<double> fab = detail::mean_of(w.begin(), w.end(), fabric_of);
-  const mat3<double> l = window_velocity_gradient(w.front(), w.back());
+  const mat3<double> l = window_velocity_gradient(w.begin(), w.end());
   const double strain = std::abs(w.back().f(0, 1) - w.front().f(0, 1));
   const auto r = compute_rheology(sig, l, ro);
   const bool flowing = r.flowing && strain > o.min_strain;
