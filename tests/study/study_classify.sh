@@ -75,7 +75,7 @@ if python3 -c 'import matplotlib' 2>/dev/null || /usr/bin/python3 -c 'import mat
   "$study" plot "$d" >/dev/null || fail "plot exit $?"
   cap=$d/figures/caption.txt
   grep -q "2 runaway (crosses, not fitted: mu_s 0.3 tau/p 0.62 seed 1, mu_s 0.3 tau/p 0.65 seed 1)" "$cap" &&
-    grep -q "1 unsteady (crosses, not fitted: mu_s 0.3 tau/p 0.4 seed 1)" "$cap" &&
+    grep -q "1 unsteady (plus signs, not fitted: mu_s 0.3 tau/p 0.4 seed 1)" "$cap" &&
     grep -q "1 arrested (triangles at the left edge, each run through all its steps; mu_s 0.3: tau/p 0.3)" "$cap" || { cat "$cap"; fail "the caption does not list the regimes"; }
   [ -s "$d/figures/friction_and_phi.png" ] || fail "no figure"
 fi
