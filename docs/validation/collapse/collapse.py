@@ -15,7 +15,8 @@ constant_stress}_seed{1,2}/ with run.json and thermo.csv). From each run's produ
   (docs/theory.md §6), from 0 at the start of production;
 - a run that stopped with gdem-run's cell collapse diagnosis (run.json status failed): the time
   at collapse, (last_good_step - first production step) dt in sqrt(m/kn), and the strain g of
-  its last sample; per ensemble, the mean over the seeds +- half their difference.
+  its last sample; per ensemble, the mean over the seeds +- half their difference; a completed
+  run's I, mu_1 and N0/tau from its summary.json.
 
 Writes a markdown table (--md, also printed), a CSV (--csv) and the figure (--png): L_z/L_z0
 against g and against time, with the collapse width 2 (cutoff + skin) of the diagnosis marked.
@@ -53,6 +54,11 @@ def load(folder):
         "lz0": lz0,
         "steps": int(rows[-1]["step"]) - step0,
     }
+    d["summary"] = {}
+    sp = os.path.join(folder, "summary.json")
+    if os.path.exists(sp):
+        st = json.load(open(sp))["steady"]
+        d["summary"] = {k: (st[k]["mean"], st[k]["stderr"]) for k in ("I", "mu1", "N0_over_tau")}
     dt = run["derived"]["dt"]
     if d["status"] == "failed" and "collapse" in str(d["diagnosis"]):
         last = run.get("last_good_step")
@@ -65,12 +71,12 @@ def load(folder):
     return d
 
 
-def ms(v):
+def ms(v, f="{:.2f}"):
     v = [x for x in v if not math.isnan(x)]
     if not v:
         return "-"
     m = float(np.mean(v))
-    return f"{m:.4g}" + (f" ± {(max(v) - min(v)) / 2:.2g}" if len(v) > 1 else "")
+    return f.format(m) + (" ± " + f.format((max(v) - min(v)) / 2) if len(v) > 1 else "")
 
 
 def main():
@@ -86,15 +92,17 @@ def main():
         if os.path.exists(os.path.join(f, "run.json")) and os.path.exists(os.path.join(f, "thermo.csv")):
             runs[(e, s)] = load(f)
     lines = ["| ensemble | seed | status | production steps | time at collapse [sqrt(m/kn)] | "
-             "strain g at collapse | L_z/L_z0 at the end | L_x/L_x0 | L_y/L_y0 | phi start -> end |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "strain g at collapse | L_z/L_z0 at the end | L_x/L_x0 | L_y/L_y0 | phi start -> end | "
+             "I, mu_1, N0/tau (summary.json) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (e, s), d in runs.items():
         tc = "-" if math.isnan(d["t_c"]) else f"{d['t_c']:.0f}"
         gc = "-" if math.isnan(d["g_c"]) else f"{d['g_c']:.3f}"
         lines.append(
             f"| {e} | {s} | {d['status']} | {d['steps']} | {tc} | {gc} | "
             f"{d['lz'][-1]:.3f} | {d['lx'][-1]:.3f} | {d['ly'][-1]:.3f} | "
-            f"{d['phi'][0]:.4f} -> {d['phi'][-1]:.4f} |")
+            f"{d['phi'][0]:.4f} -> {d['phi'][-1]:.4f} | "
+            + (", ".join(f"{m:.4f} ± {e:.4f}" for m, e in d["summary"].values()) or "-") + " |")
     lines += ["", "| ensemble | runs collapsed | time at collapse [sqrt(m/kn)] | strain g at collapse "
               "| strain g reached |", "| --- | --- | --- | --- | --- |"]
     for e in ("per_component_stress", "constant_stress"):
@@ -102,7 +110,7 @@ def main():
         if not ds:
             continue
         nc = sum(not math.isnan(d["t_c"]) for d in ds)
-        lines.append(f"| {e} | {nc} of {len(ds)} | {ms([d['t_c'] for d in ds])} | "
+        lines.append(f"| {e} | {nc} of {len(ds)} | {ms([d['t_c'] for d in ds], '{:.0f}')} | "
                      f"{ms([d['g_c'] for d in ds])} | {ms([d['g'][-1] for d in ds])} |")
     md = "\n".join(lines) + "\n"
     print(md, end="")
