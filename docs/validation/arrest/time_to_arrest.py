@@ -8,8 +8,8 @@ Each STUDY_DIR is a gdem-study output folder (points/NAME/point.ini and points/N
 From the production rows (phase = 1) of each point's thermo.csv:
 
 - g(t): the shear strain accumulated in the current frame, g_0 = 0 at the start of production
-  (its first row, where gdem-run resets F to I), g_{i+1} = g_i + (F_{i+1} F_i^-1)_xy: its slope is dv_x/dy, the
-  shear rate gdem-run watches under imposed stress (docs/theory.md §6).
+  (its first row, where gdem-run resets F to I), g_{i+1} = g_i + (F_{i+1} F_i^-1)_xy: its slope
+  is dv_x/dy, the shear rate gdem-run watches under imposed stress (docs/theory.md §6).
 - I_W(t) = (g(t + W) - g(t)) / (2 W) * a sqrt(rho/p_ext): the inertial number of the mean rate
   over the window [t, t + W] (I is built on |D|, half of dv_x/dy in simple shear), W = 500
   sqrt(m/kn) (5 sqrt(m/(p a)) at p a/kn = 1e-4; 112 samples of 100 steps at dt = 0.02 tc).
@@ -19,8 +19,10 @@ From the production rows (phase = 1) of each point's thermo.csv:
   lasts at least 5 W to the end of the run, else it flows. t_a is given in sqrt(m/kn) (time
   since the shear stress was switched on) and as the strain g(t_a); t_a at I_c = 1e-4 is given
   beside it, to show how much the value depends on the threshold (the rate decays gradually).
-- a flowing point is reported with its mean I over the second half of production (the slope of
-  g there, scaled as I_W) and the strain g reached at the end.
+- a point that does not arrest is creeping when summary.json does not call it flowing (its
+  averaging window strains by less than 0.1, or I < 1e-5), flowing otherwise; both are reported
+  with their mean I over the second half of production (the slope of g there, scaled as I_W),
+  summary.json's I and the strain g reached at the end.
 
 Per tau/p (and mu_s): the mean over the seeds +- half their difference (the standard error of
 the mean of two). Writes a markdown table (--md, also printed), a CSV of the points (--csv) and
@@ -88,18 +90,19 @@ def analyse(folder):
     k = first_quiet(t, iw, I_C, TAIL * W)
     k2 = first_quiet(t, iw, I_C2, TAIL * W)
     with open(os.path.join(folder, "run", "summary.json")) as f:
-        si = json.load(f)["steady"]["I"]
+        summ = json.load(f)
+    si = summ["steady"]["I"]
     out = dict(par, name=os.path.basename(folder), steps=steps, t_end=t[-1], strain_end=g[-1],
                I_summary=si["mean"] if si["mean"] is not None else math.nan,
                I_summary_err=si["stderr"] if si["stderr"] is not None else math.nan,
                trace=(t[::10], g[::10]))
+    out["t_a2"] = t[k2] if k2 is not None else math.nan
     if k is not None:
-        out.update(state="arrested", t_a=t[k], strain_a=g[k],
-                   t_a2=t[k2] if k2 is not None else math.nan, I=math.nan)
+        out.update(state="arrested", t_a=t[k], strain_a=g[k], I=math.nan)
     else:
         h = len(t) // 2
-        out.update(state="flowing", t_a=math.nan, strain_a=math.nan, t_a2=math.nan,
-                   I=(g[-1] - g[h]) / (t[-1] - t[h]) * scale)
+        out.update(state="flowing" if summ["flowing"] else "creeping", t_a=math.nan,
+                   strain_a=math.nan, I=(g[-1] - g[h]) / (t[-1] - t[h]) * scale)
     return out
 
 
@@ -127,18 +130,22 @@ def tables(pts):
             f"{fmt(p['t_a2'], math.nan)} | {fmt(p['I'], math.nan, '{:.2e}')} | "
             f"{fmt(p['I_summary'], p['I_summary_err'], '{:.4f}')} | "
             f"{p['strain_end']:.3f} | {p['steps']} |")
-    lines += ["", "| mu_s | tau/p | arrested seeds | t_a [sqrt(m/kn)] | strain at t_a | "
+    lines += ["", "| mu_s | tau/p | seeds: state | t_a [sqrt(m/kn)] | strain at t_a | "
               "t_a at I_c = 1e-4 | mean I of flowing seeds | strain reached |",
               "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for key in sorted({(p["mu_s"], p["tau_over_p"]) for p in pts}):
+    keys = {(p["mu_s"], p["tau_over_p"]) for p in pts}
+    for key in sorted(keys, key=lambda k: (-k[0], k[1])):
         grp = [p for p in pts if (p["mu_s"], p["tau_over_p"]) == key]
         arr = [p for p in grp if p["state"] == "arrested"]
+        states = ", ".join(f"{sum(p['state'] == x for p in grp)} {x}"
+                           for x in ("arrested", "creeping", "flowing")
+                           if any(p["state"] == x for p in grp))
         lines.append(
-            f"| {key[0]:g} | {key[1]:.2f} | {len(arr)} of {len(grp)} | "
+            f"| {key[0]:g} | {key[1]:.2f} | {states} | "
             f"{fmt(*mean_spread([p['t_a'] for p in arr]))} | "
             f"{fmt(*mean_spread([p['strain_a'] for p in arr]), f='{:.4f}')} | "
-            f"{fmt(*mean_spread([p['t_a2'] for p in arr]))} | "
-            f"{fmt(*mean_spread([p['I'] for p in grp]), f='{:.2e}')} | "
+            f"{fmt(*mean_spread([p['t_a2'] for p in grp]))} | "
+            f"{fmt(*mean_spread([p['I'] for p in grp if p['state'] == 'flowing']), f='{:.2e}')} | "
             f"{fmt(*mean_spread([p['strain_end'] for p in grp]), f='{:.3f}')} |")
     return "\n".join(lines) + "\n"
 
@@ -185,11 +192,11 @@ def figure(pts, path):
                     vals = [p["strain_a"] if p["state"] == "arrested" else p["strain_end"]
                             for p in grp]
                     for p, v in zip(grp, vals):
-                        arr = p["state"] == "arrested"
-                        ax[i].plot(tau, v, "v" if arr else "o", ms=6, color=c,
-                                   mfc=c if arr else "none")
+                        mk = {"arrested": "v", "creeping": "^", "flowing": "o"}[p["state"]]
+                        ax[i].plot(tau, v, mk, ms=6, color=c,
+                                   mfc=c if p["state"] == "arrested" else "none")
                     continue
-                vals = [p[key] for p in grp]
+                vals = [p[key] for p in grp if key != "I" or p["state"] == "flowing"]
                 for v in vals:
                     ax[i].plot(tau, v, ".", color=c, alpha=0.5)
                 m, s = mean_spread(vals)
@@ -202,7 +209,7 @@ def figure(pts, path):
             if mu in MU10:
                 a.axvline(MU10[mu], color=c, ls="--", lw=1)
     for mu in mus:
-        mine = [p for p in pts if p["mu_s"] == mu and p["state"] == "arrested"]
+        mine = [p for p in pts if p["mu_s"] == mu]
         xs, ms_, ss = [], [], []
         for tau in sorted({p["tau_over_p"] for p in mine}):
             m, sp = mean_spread([p["t_a2"] for p in mine if p["tau_over_p"] == tau])
@@ -218,7 +225,7 @@ def figure(pts, path):
     ax[1].set_title("(b) arrested points: |I_W| < I_c = 1e-5 from t_a on")
     ax[2].set_yscale("log")
     ax[2].set_ylabel("shear strain g")
-    ax[2].set_title("(c) strain at t_a (filled v) or at the end (open o: flowing)")
+    ax[2].set_title("(c) strain at t_a (filled v), at the end (^ creeping, o flowing)", fontsize=11)
     ax[3].set_ylabel("mean I over the second half of production")
     ax[3].set_title("(d) flowing points")
     if any(p["state"] == "flowing" for p in pts):

@@ -89,10 +89,11 @@ def main():
     runs = {}
     for e, s in RUNS:
         f = os.path.join(a.out, f"{e}_seed{s}")
-        if os.path.exists(os.path.join(f, "run.json")) and os.path.exists(os.path.join(f, "thermo.csv")):
+        if all(os.path.exists(os.path.join(f, x)) for x in ("run.json", "thermo.csv")):
             runs[(e, s)] = load(f)
     lines = ["| ensemble | seed | status | production steps | time at collapse [sqrt(m/kn)] | "
-             "strain g at collapse | L_z/L_z0 at the end | L_x/L_x0 | L_y/L_y0 | phi start -> end | "
+             "strain g at collapse | L_z/L_z0 at the end | L_x/L_x0 | L_y/L_y0 | "
+             "phi start -> end | "
              "I, mu_1, N0/tau (summary.json) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for (e, s), d in runs.items():
@@ -103,8 +104,8 @@ def main():
             f"{d['lz'][-1]:.3f} | {d['lx'][-1]:.3f} | {d['ly'][-1]:.3f} | "
             f"{d['phi'][0]:.4f} -> {d['phi'][-1]:.4f} | "
             + (", ".join(f"{m:.4f} ± {e:.4f}" for m, e in d["summary"].values()) or "-") + " |")
-    lines += ["", "| ensemble | runs collapsed | time at collapse [sqrt(m/kn)] | strain g at collapse "
-              "| strain g reached |", "| --- | --- | --- | --- | --- |"]
+    lines += ["", "| ensemble | runs collapsed | time at collapse [sqrt(m/kn)] | "
+              "strain g at collapse | strain g reached |", "| --- | --- | --- | --- | --- |"]
     for e in ("per_component_stress", "constant_stress"):
         ds = [d for (ee, _), d in runs.items() if ee == e]
         if not ds:
@@ -145,8 +146,9 @@ def figure(runs, path):
         for i, x in enumerate((d["g"], d["t"])):
             ax[i].plot(x, d["lz"], color=c, ls=ls, lw=1.3, label=lab)
             if e == "per_component_stress" and s == 1:
-                ax[i].plot(x, d["lx"], color="C1", ls=":", lw=1, label="per_component, seed 1: L_x/L_x0")
-                ax[i].plot(x, d["ly"], color="C2", ls=":", lw=1, label="per_component, seed 1: L_y/L_y0")
+                for k, col in (("lx", "C1"), ("ly", "C2")):
+                    ax[i].plot(x, d[k], color=col, ls=":", lw=1,
+                               label=f"per_component, seed 1: L_{k[1]}/L_{k[1]}0")
             if not math.isnan(d["t_c"]):
                 ax[i].plot(x[-1], d["lz"][-1], "x", color="k", ms=8)
                 if not math.isnan(d["width"]):
