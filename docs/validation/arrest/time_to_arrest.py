@@ -222,7 +222,7 @@ def figure(pts, path):
     for a in ax[1:]:
         a.set_xlim(min(taus) - 0.015, max(taus) + 0.015)
     ax[1].set_ylabel("time to arrest t_a [sqrt(m/kn)]")
-    ax[1].set_title("(b) arrested points: |I_W| < I_c = 1e-5 from t_a on")
+    ax[1].set_title("(b) t_a: |I_W| < I_c from t_a on (filled: I_c = 1e-5)")
     ax[2].set_yscale("log")
     ax[2].set_ylabel("shear strain g")
     ax[2].set_title("(c) strain at t_a (filled v), at the end (^ creeping, o flowing)", fontsize=11)
@@ -235,7 +235,7 @@ def figure(pts, path):
         a.grid(alpha=0.3)
         h, l = a.get_legend_handles_labels()
         a.legend(h + [Line2D([], [], color="grey", ls="--", lw=1)], l + ["paper's mu_1^0"],
-                 fontsize=7, loc="upper left")
+                 fontsize=7, loc="upper right" if a is ax[1] else "upper left")
     ax[0].grid(alpha=0.3)
     n = sorted({p["N"] for p in pts})
     fig.suptitle(f"constant_stress, N = {', '.join(map(str, n))}, p a/kn = 1e-4, seeds "
