@@ -146,7 +146,7 @@ def tables(pts):
             f"{fmt(*mean_spread([p['strain_a'] for p in arr]), f='{:.4f}')} | "
             f"{fmt(*mean_spread([p['t_a2'] for p in grp]))} | "
             f"{fmt(*mean_spread([p['I'] for p in grp if p['state'] == 'flowing']), f='{:.2e}')} | "
-            f"{fmt(*mean_spread([p['strain_end'] for p in grp]), f='{:.3f}')} |")
+            f"{fmt(*mean_spread([p['strain_end'] for p in grp]), f='{:.4f}')} |")
     return "\n".join(lines) + "\n"
 
 
