@@ -161,6 +161,18 @@ TEST_CASE("blocking edge cases") {
   const auto flat = gdem::block_average(std::vector<double>(1000, 0.25));
   CHECK(flat.std_error == 0.0);
   CHECK(flat.plateau_found);
+  // constant to rounding, drifting in its last bits (phi at constant volume): a plateau
+  std::vector<double> ulps(1 << 14, 0.58412);
+  for (std::size_t i = 1; i < ulps.size(); ++i)
+    ulps[i] = i % 64 < 32 ? std::nextafter(ulps[i - 1], 1.0) : std::nextafter(ulps[i - 1], 0.0);
+  const auto fixed = gdem::block_average(ulps);
+  CHECK(fixed.plateau_found);
+  CHECK(fixed.std_error < 1e-15);
+  // a drift of 1e-12 (far above rounding) is still a drift: no plateau
+  std::vector<double> ramp(1 << 14);
+  for (std::size_t i = 0; i < ramp.size(); ++i)
+    ramp[i] = 0.58412 * (1 + 1e-12 * double(i) / double(ramp.size()));
+  CHECK(!gdem::block_average(ramp).plateau_found);
   // float series accumulate in double
   std::vector<float> xf(1 << 14);
   std::mt19937_64 g(2);

@@ -98,6 +98,8 @@ def compare(d, cv):
     print("| --- " * 8 + "|")
     for n, s in summaries(cv).items():
         prm = s.get("parameters") or {}
+        if "ensemble.volume_fraction" not in prm or s.get("flowing") is None:
+            continue
         phi, rate = float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"])
         best = None
         for t, ss in pts.items():
@@ -106,7 +108,7 @@ def compare(d, cv):
                 best = (t, p, ss)
         t, _, ss = best
         pext = float(ss[0]["parameters"]["ensemble.pressure"])
-        cells = [prm["contact.friction"], f"{t:g}", f"{phi:.5f}", f"{rate:.4g}"]
+        cells = [f"{float(prm['contact.friction']):g}", f"{t:g}", f"{phi:.5f}", f"{rate:.4g}"]
         for key, scale in (("p", 1 / pext), ("mu1", 1), ("I", 1)):
             a = pool([value(x, key) for x in ss])
             b = value(s, key)

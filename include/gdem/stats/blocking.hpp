@@ -19,11 +19,12 @@
 // a still-rising s_k fails this check or the Lee criterion itself.
 // Without a plateau the reported error is the largest s_k over the levels with min_blocks blocks
 // (a lower bound: the series is too short or not stationary) and plateau_found = false.
-// Edge cases: n = 0 gives NaN mean; n = 1 gives NaN error; a constant series has error 0 and a
-// plateau. Accumulation is in double at least, so float series are fine.
-// combine_realisations: the mean of R independent runs' means (equal weights), with two standard
-// errors: between runs, sd(means)/sqrt(R) (R >= 2), and within runs, sqrt(sum se_r^2)/R; the
-// reported one is the larger (R = 3 gives the between-run estimate only 2 degrees of freedom).
+// Edge cases: n = 0 gives NaN mean; n = 1 gives NaN error; a series constant to rounding (spread
+// <= 64 epsilon |mean|) has a plateau at its level-0 error (0 when exactly constant). Accumulation
+// is in double at least, so float series are fine. combine_realisations: the mean of R independent
+// runs' means (equal weights), with two standard errors: between runs, sd(means)/sqrt(R) (R >= 2),
+// and within runs, sqrt(sum se_r^2)/R; the reported one is the larger (R = 3 gives the between-run
+// estimate only 2 degrees of freedom).
 #pragma once
 
 #include "gdem/core/types.hpp"
@@ -168,8 +169,11 @@ blocking_result<T> block_average(const R& x, const blocking_options& opt = {}) {
     res.std_error_error = lv.front().std_error_error;
     return res;
   }
-  if (lv.front().std_error == T(0)) { // constant series
-    res.std_error = res.std_error_error = T(0);
+  const auto [lo, hi] = std::ranges::minmax_element(work);
+  const acc rounding = acc(64) * std::numeric_limits<T>::epsilon() * std::abs(acc(res.mean));
+  if (*hi - *lo <= rounding) { // constant, to rounding (e.g. phi at constant volume)
+    res.std_error = lv.front().std_error;
+    res.std_error_error = lv.front().std_error_error;
     res.plateau_found = true;
     return res;
   }
