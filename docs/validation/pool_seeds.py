@@ -18,11 +18,16 @@ import sys
 PAPER = {0.0: (0.09, 0.530, 0.37, 0.63, 0.272, 0.82), 0.3: (0.33, 0.573, 0.70, 0.59, 0.230, 0.92)}
 
 
-def pool(rows, key):
-    v = [float(r[key]) for r in rows]
-    e = [float(r[key + "_err"]) for r in rows]
-    prop = math.sqrt(sum(x * x for x in e)) / len(v)
+def pool_values(pairs):
+    """(mean, error) of seeds' (value, error) pairs: the mean; the larger of the propagated
+    error and half the spread (also used by table1.py and ensembles/from_stress.py)."""
+    v = [m for m, _ in pairs]
+    prop = math.sqrt(sum(e * e for _, e in pairs)) / len(v)
     return sum(v) / len(v), max(prop, (max(v) - min(v)) / 2)
+
+
+def pool(rows, key):
+    return pool_values([(float(r[key]), float(r[key + "_err"])) for r in rows])
 
 
 def f(m, e, d):

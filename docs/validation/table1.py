@@ -15,6 +15,8 @@ import math
 import os
 import sys
 
+from pool_seeds import pool_values
+
 LAWS = (("mu1", "mu_1^0", "A1", "alpha1"), ("mu2", "mu_2^0", "A2", "alpha2"),
         ("mu3", None, "A3", "alpha3"), ("phi", "phi_0", "A4", "alpha4"))
 
@@ -70,12 +72,8 @@ def pooled(d):
                            for r in rs), "n": len(rs)}
         for s in ("I", "mu1", "phi"):
             v = [num(r[s]) for r in rs]
-            e = [num(r[s + "_err"]) or 0.0 for r in rs]
-            if None in v:
-                continue
-            m = sum(v) / len(v)
-            prop = math.sqrt(sum(x * x for x in e)) / len(v)
-            q[s] = (m, max(prop, (max(v) - min(v)) / 2))
+            if None not in v:
+                q[s] = pool_values([(x, num(r[s + "_err"]) or 0.0) for x, r in zip(v, rs)])
         out[key] = q
     return out
 

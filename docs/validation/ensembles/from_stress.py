@@ -21,6 +21,9 @@ import math
 import os
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from pool_seeds import pool_values  # noqa: E402
+
 
 def summaries(d):
     """{point name: summary.json} of a study folder or of a summaries/ folder."""
@@ -45,13 +48,6 @@ def value(s, key):
     return (m, e if isinstance(e, (int, float)) else 0.0) if isinstance(m, (int, float)) else None
 
 
-def pool(vals):
-    """Mean of the seeds; error the larger of the propagated one and half their spread."""
-    m = sum(v for v, _ in vals) / len(vals)
-    prop = math.sqrt(sum(e * e for _, e in vals)) / len(vals)
-    return m, max(prop, (max(v for v, _ in vals) - min(v for v, _ in vals)) / 2)
-
-
 def by_tau(d):
     """{tau/p: [summary, ...]} of the flowing points of a constant_stress folder."""
     out = {}
@@ -69,8 +65,8 @@ def write(d, taus):
         ss = pts.get(t)
         if not ss:
             sys.exit(f"{d}: no flowing constant_stress point at tau/p = {t:g}")
-        phi = pool([value(s, "phi") for s in ss])
-        rate = pool([value(s, "gamma_dot") for s in ss])
+        phi = pool_values([value(s, "phi") for s in ss])
+        rate = pool_values([value(s, "gamma_dot") for s in ss])
         rows.append((t, phi[0], 2 * rate[0], len(ss)))
     prm = next(iter(pts.values()))[0]["parameters"]
     print(f"# constant_volume at the (phi, dv_x/dy = 2 |D|) that constant_stress reached in {d}")
@@ -103,14 +99,14 @@ def compare(d, cv):
         phi, rate = float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"])
         best = None
         for t, ss in pts.items():
-            p = pool([value(x, "phi") for x in ss])[0]
+            p = pool_values([value(x, "phi") for x in ss])[0]
             if best is None or abs(p - phi) < abs(best[1] - phi):
                 best = (t, p, ss)
         t, _, ss = best
         pext = float(ss[0]["parameters"]["ensemble.pressure"])
         cells = [f"{float(prm['contact.friction']):g}", f"{t:g}", f"{phi:.5f}", f"{rate:.4g}"]
         for key, scale in (("p", 1 / pext), ("mu1", 1), ("I", 1)):
-            a = pool([value(x, key) for x in ss])
+            a = pool_values([value(x, key) for x in ss])
             b = value(s, key)
             a = (a[0] * scale, a[1] * scale)
             b = (b[0] * scale, b[1] * scale)
