@@ -533,7 +533,7 @@ void produce(Sim& sim, run_context& ctx, bool stress_controlled, bool resumed = 
     sim.reset_deformation_reference();
   if (k0 == 0 || !resumed)
     ctx.check_overlap(sim);
-  ctx.prog.begin("shear", c.steps);
+  ctx.prog.begin("shear", c.steps, k0);
   if (!(resumed && ctx.in_place))
     ctx.record(sim, 1);
   for (std::uint64_t k = k0 + 1; k <= c.steps; ++k) {

@@ -16,9 +16,11 @@ public:
     live_ = mode == "auto" && isatty(STDERR_FILENO) != 0;
   }
 
-  void begin(const std::string& phase, std::uint64_t total) {
+  /// A phase of `total` steps; a resumed one starts at step `start` (the rate counts from there).
+  void begin(const std::string& phase, std::uint64_t total, std::uint64_t start = 0) {
     phase_ = phase;
     total_ = total;
+    start_ = start;
     t0_ = last_ = clock::now();
     next_tenth_ = 1;
   }
@@ -39,7 +41,7 @@ public:
       return;
     last_ = now;
     const double el = std::chrono::duration<double>(now - t0_).count();
-    const double rate = el > 0 ? double(done) / el : 0.0;
+    const double rate = el > 0 && done > start_ ? double(done - start_) / el : 0.0;
     const double eta = rate > 0 ? double(total_ - std::min(done, total_)) / rate : 0.0;
     std::fprintf(stderr,
                  "%s[%s] %llu/%llu (%3.0f%%) %8.0f steps/s ETA %s | phi %.4f I %.4g mu1 %.4f%s",
@@ -67,7 +69,7 @@ private:
   }
   bool enabled_ = true, live_ = false;
   std::string phase_;
-  std::uint64_t total_ = 0;
+  std::uint64_t total_ = 0, start_ = 0;
   int next_tenth_ = 1;
   clock::time_point t0_, last_;
 };
