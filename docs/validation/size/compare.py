@@ -1,0 +1,67 @@
+#!/usr/bin/env python3
+"""System size: each point of an N = 10000 study beside the N = 2000 points of the same (mu_s,
+tau/p) in docs/validation/paper_n2000 (docs/validation.md, "System size").
+
+  python3 docs/validation/size/compare.py BIG_DIR SMALL_ROOT
+
+BIG_DIR: a study folder (points/NAME/run/summary.json) or a folder of summaries/NAME.json.
+SMALL_ROOT: the folder holding mu0/, mu0.1/, mu0.3/, each a study folder or one with summaries/.
+The seeds of the small system are pooled (pool_seeds.pool_values); z = (big - small) / combined
+error. Flowing points only.
+"""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "ensembles"))
+from pool_seeds import pool_values  # noqa: E402
+from from_stress import summaries, value  # noqa: E402
+
+KEYS = (("I", "I", 4), ("phi", "phi", 4), ("mu1", "mu_1", 4), ("Z", "Z", 3),
+        ("N1_over_tau", "N1/tau", 3), ("N0_over_tau", "N0/tau", 3))
+
+
+def key(s):
+    prm = s["parameters"]
+    return float(prm["contact.friction"]), float(prm["ensemble.shear_stress_ratio"])
+
+
+def main(big, small_root):
+    small = {}
+    for d in sorted(os.listdir(small_root)):
+        if d.startswith("mu") and os.path.isdir(os.path.join(small_root, d)):
+            for s in summaries(os.path.join(small_root, d)).values():
+                if s.get("flowing"):
+                    small.setdefault(key(s), []).append(s)
+    head = ["mu_s", "tau/p", "N"] + [label for _, label, _ in KEYS] + ["certified"]
+    print("| " + " | ".join(head) + " |")
+    print("| --- " * len(head) + "|")
+    for _, s in sorted(summaries(big).items(), key=lambda kv: key(kv[1])):
+        if not s.get("flowing") or key(s) not in small:
+            continue
+        ss = small[key(s)]
+        n_big = s["parameters"]["system.particles"]
+        n_small = ss[0]["parameters"]["system.particles"]
+        rows = [[f"{key(s)[0]:g}", f"{key(s)[1]:g}", f"{n_small} ({len(ss)} seeds)"],
+                [f"{key(s)[0]:g}", f"{key(s)[1]:g}", f"{n_big}"]]
+        zs = []
+        for k, _, d in KEYS:
+            a = pool_values([value(x, k) for x in ss])
+            b = value(s, k)
+            rows[0].append(f"{a[0]:.{d}f}({round(a[1] * 10 ** d)})")
+            err = math.hypot(a[1], b[1])
+            z = (b[0] - a[0]) / err if err > 0 else float("nan")
+            rows[1].append(f"{b[0]:.{d}f}({round(b[1] * 10 ** d)}) z {z:+.1f}")
+            zs.append(z)
+        cert = lambda x: "yes" if x.get("steady_state_found") and x.get("plateau_found") else "no"
+        rows[0].append("/".join(cert(x) for x in ss))
+        rows[1].append(cert(s))
+        for r in rows:
+            print("| " + " | ".join(r) + " |")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    main(sys.argv[1], sys.argv[2])
