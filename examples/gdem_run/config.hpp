@@ -404,6 +404,17 @@ inline bool parse(int argc, const char* const* argv, config& c, const catalogue&
       key.erase(key.begin());
     throw gdem::parameter_error(key.empty() ? std::string("config") : key, what);
   };
+  // No key holds '%'; Boost's error text would expand one such as "%original_token%" forever.
+  auto check_key = [](std::string key) {
+    key = key.substr(0, key.find('='));
+    key.erase(key.find_last_not_of(" \t") + 1);
+    if (key.find('%') != std::string::npos)
+      throw gdem::parameter_error(key.substr(std::min(key.size(), key.find_first_not_of("- \t"))),
+                                  "unknown key (see gdem-run --help)");
+  };
+  for (int i = 1; i < argc; ++i)
+    if (argv[i][0] == '-')
+      check_key(argv[i]);
   try {
     po::store(po::command_line_parser(argc, argv).options(all).positional(pos).run(), vm);
     if (vm.count("help")) {
@@ -429,7 +440,16 @@ inline bool parse(int argc, const char* const* argv, config& c, const catalogue&
       std::ifstream in(file);
       if (!in)
         throw gdem::parameter_error("config", "cannot open file '" + file + "'");
-      po::store(po::parse_config_file(in, desc, /*allow_unregistered=*/false), vm);
+      std::stringstream text;
+      text << in.rdbuf();
+      for (std::string line; std::getline(text, line);) {
+        const auto first = line.find_first_not_of(" \t");
+        if (first != std::string::npos && line[first] != '#' && line[first] != ';')
+          check_key(line);
+      }
+      text.clear();
+      text.seekg(0);
+      po::store(po::parse_config_file(text, desc, /*allow_unregistered=*/false), vm);
       c.config_file = file;
     }
     po::notify(vm);

@@ -97,4 +97,10 @@ for name in "hooke | frictionless | hertz_mindlin" \
             "nested_verlet_list | verlet_list | linked_cells | all_pairs"; do
   if tr -s '[:space:]' ' ' <<<"$help" | grep -qF -- "$name"; then pass=$((pass+1)); else echo "FAIL: --help lacks '$name'"; fail=$((fail+1)); fi
 done
+# A key holding a Boost placeholder ("%original_token%") is refused at once, not expanded forever.
+msg=$(timeout -s KILL 20 "$run" '--run.s%original_token%=1' 2>&1)
+check "'%' in a command-line key: exit 1 naming it" "[ $? -eq 1 ] && grep -qF 'run.s%original_token%: unknown key' <<<\"\$msg\""
+printf '[run]\n# 50%% = half\ns%%original_token%% = 1\n' >"$tmp/pct.ini"
+msg=$(timeout -s KILL 20 "$run" "$tmp/pct.ini" 2>&1)
+check "'%' in a file's key: exit 1 naming it" "[ $? -eq 1 ] && grep -qF 's%original_token%: unknown key' <<<\"\$msg\""
 finish
