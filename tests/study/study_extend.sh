@@ -2,7 +2,8 @@
 # gdem-study's until_steady: a flowing point that is not certified steady continues in place,
 # doubling its production steps up to max_steps, and ends with the thermo.csv and state_final.txt
 # of a run of max_steps from the start; an arrested point does not continue; a second run does
-# nothing; run-point (the SLURM and GNU parallel path) continues the same way, and a continuation
+# nothing; a point classed runaway while it still accelerates from rest (less than 20 units of
+# strain in its window) continues, a runaway that has sheared further does not; run-point (the SLURM and GNU parallel path) continues the same way, and a continuation
 # interrupted by SIGTERM resumes to the same bytes.
 #   study_extend.sh GDEM_STUDY SOURCE_DIR GDEM_RUN GDEM_CALIBRATE
 source "$(dirname "$0")/common.sh"
@@ -79,4 +80,34 @@ grep -q "continuing to 24000 steps" "$work/b1.out" || { cat "$work/b1.out"; fail
 grep -q -- "--run.restart=points/tau0.6/run/state_checkpoint.txt --run.steps=24000" \
   "$work/b/points/tau0.6/gdem-run.log" || fail "the resume did not continue the checkpoint"
 same_as_ref "$work/b"
+# Runaway: mu_s = 0.3, tau/p = 0.5 is still accelerating from rest after 20000 steps (0.56 units
+# of strain); mu_s = 0, tau/p = 0.42 dilates and accelerates through 29 units.
+cat >"$work/acc.ini" <<'INI'
+[study]
+name = acc
+mu_s = 0.3, 0.0
+tau_over_p = 0.5
+seeds = 1
+N = 200
+steps = 20000
+max_steps = 160000
+until_steady = true
+
+[study mu_s=0.0]
+tau_over_p = 0.42
+steps = 100000
+
+[run]
+sample_every = 50
+preparation_max_steps = 20000
+INI
+"$study" run "$work/acc.ini" --out "$work/acc" --jobs 2 >/dev/null 2>"$work/acc.err" ||
+  { cat "$work/acc.err"; fail "runaway study exit $?"; }
+slow=mus0.3_tau0.5_steps20000 fast=mus0.0_tau0.42_steps100000
+grep -q "point $slow: runaway after 0.558 units of strain in its window, fewer than 20; continuing to 40000 steps" \
+  "$work/acc.err" || { cat "$work/acc.err"; fail "the accelerating point did not continue"; }
+grep -q "^$slow,completed,.*,constant_stress,160000," "$work/acc/study.csv" ||
+  fail "the accelerating point did not continue to max_steps"
+[ "$(grep -c '^\$ ' "$work/acc/points/$fast/gdem-run.log")" = 1 ] || fail "the runaway continued"
+grep -q "^$fast,completed,.*,runaway," "$work/acc/study.csv" || fail "$fast is not runaway"
 echo "study_extend: ok"
