@@ -200,6 +200,10 @@ struct interrupted : std::runtime_error {
 /// (without run.allow_overlap).
 inline constexpr T overlap_bound = 0.05;
 
+/// A dilute start (run.preparation = dilute) is dense, and the runaway checks start, once phi
+/// first reaches this: the gas it starts from flows at I ~ 1-10.
+inline constexpr T dilute_dense_phi = 0.4;
+
 /// State shared by the phases of one run.
 struct run_context {
   const config& cfg;
@@ -219,6 +223,9 @@ struct run_context {
   gdem::io::checkpoint<T> good;
   std::uint64_t last_checkpoint = 0; ///< global step of the last state_checkpoint.txt
   bool exact_resume = false;         ///< resumed from a continuation block (bitwise)
+  /// The runaway checks stop the run; false until a dilute start first reaches dilute_dense_phi.
+  bool runaway_armed = true;
+  T gas_floor = 0; ///< until then, a fall below this phi stops it
   /// The stress preparation's jammed test: its last samples (kept by checkpoints).
   std::deque<sample> jam_window;
   gdem::io::dump_writer dump; ///< dump.lammpstrj (run.dump_every > 0)
@@ -433,7 +440,9 @@ struct run_context {
     if (!s.sigma.allFinite() || !std::isfinite(s.e_kin))
       throw run_failure("non-finite stress or kinetic energy at step " +
                         std::to_string(global_step));
-    if (runaway_checks)
+    if (runaway_checks && !runaway_armed)
+      check_gas(s);
+    else if (runaway_checks)
       check_runaway(s); // before remember(): the last good state stays the previous sample
     return s;
   }
@@ -456,6 +465,20 @@ struct run_context {
     }
     snapshot(sim);
     poll(sim);
+  }
+
+  /// A dilute start before it is dense: stopped if the gas expands to half its starting phi.
+  void check_gas(const sample& s) {
+    runaway_armed = s.phi >= dilute_dense_phi;
+    if (s.phi < gas_floor) {
+      std::ostringstream os;
+      os << "runaway dilation at step " << s.step << ": phi = " << s.phi
+         << " fell below half its dilute start (" << 2 * gas_floor << ") before reaching "
+         << dilute_dense_phi
+         << "; the applied shear stress ratio is probably above the largest the flow can carry "
+            "(no steady state)";
+      throw run_failure(os.str());
+    }
   }
 
   /// Runaway flow and dilation checks (stress-controlled production only).
@@ -610,6 +633,11 @@ void run_stress(run_context& ctx, const Law& law, const Neighbour& nb) {
       sim.ensemble().set_applied(c.pressure, tau);
     produce(sim, ctx, true);
     return;
+  }
+  if (c.preparation == "dilute") { // from the gas, I and phi start beyond the runaway limits
+    ctx.runaway_armed = false;
+    ctx.gas_floor = T(0.5) * (c.initial_state.empty() ? T(c.initial_volume_fraction)
+                                                      : sim.solid_volume_fraction());
   }
   produce(sim, ctx, true, resumed);
 }

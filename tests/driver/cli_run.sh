@@ -63,4 +63,14 @@ check "dense constant_volume refused (exit 3)" "[ $? -eq 3 ] && grep -q 'run.all
   --run.compression_rate=0.01 --run.steps=50 --run.sample_every=50 --run.output="$tmp/f" \
   --run.allow_overlap=true --run.progress=none >/dev/null 2>"$tmp/err_f.txt"
 check "allow_overlap runs with a warning" "[ $? -eq 0 ] && python3 -c 'import json; r=json.load(open(\"$tmp/f/run.json\")); assert r[\"warnings\"] and r[\"preparation_result\"][\"springs_kept\"] > 0 and r[\"production_start\"][\"max_overlap_over_diameter\"] > 0.05, r'"
+# run.preparation = dilute: the gas flows at I ~ 1-10 at phi < 0.4, so the runaway checks wait
+# until phi reaches 0.4; before that, a gas expanding to half its start is stopped.
+dil=(--system.particles=200 --run.preparation=dilute --contact.friction=0 --run.progress=none)
+"$run" "${dil[@]}" --ensemble.shear_stress_ratio=0.3 --run.steps=3000 --run.output="$tmp/g" >/dev/null 2>&1
+check "dilute start runs through its gas with the default runaway checks" "[ $? -eq 0 ]"
+"$run" "${dil[@]}" --ensemble.shear_stress_ratio=0.3 --run.steps=60000 --run.max_inertial_number=0.05 \
+  --run.output="$tmp/h" >/dev/null 2>"$tmp/err_h.txt"
+check "dilute start: I checked once dense (exit 3)" "[ $? -eq 3 ] && grep -q 'runaway flow' $tmp/err_h.txt && python3 -c 'import csv; r=list(csv.DictReader(open(\"$tmp/h/thermo.csv\"))); assert float(r[-2][\"phi\"]) >= 0.4 > float(r[-3][\"phi\"]), [x[\"phi\"] for x in r[-3:]]'"
+"$run" "${dil[@]}" --ensemble.shear_stress_ratio=0.6 --run.steps=20000 --run.output="$tmp/i" >/dev/null 2>"$tmp/err_i.txt"
+check "dilute start: an expanding gas stopped (exit 3)" "[ $? -eq 3 ] && grep -q 'fell below half its dilute start (0.05) before reaching 0.4' $tmp/err_i.txt && grep -q '\"status\": \"failed\"' $tmp/i/run.json"
 finish
