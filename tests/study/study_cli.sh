@@ -2,7 +2,8 @@
 # gdem-study on examples/studies/smoke.ini: a second run does nothing; a run killed mid-way and
 # rerun finishes every point once, the resumed one from its checkpoint, and writes the same
 # study.csv byte for byte; a bad point fails alone; a changed config of a finished point is
-# refused; the emitted SLURM and GNU parallel files list the points.
+# refused; the emitted SLURM and GNU parallel files list the points; under `nice`, the points'
+# sessions get gdem-study's niceness (Linux autogroup scheduling).
 #   study_cli.sh GDEM_STUDY GDEM_RUN GDEM_CALIBRATE SOURCE_DIR
 set -euo pipefail
 study=$1
@@ -116,4 +117,19 @@ grep -q "scontrol requeue" "$s" || fail "study.sbatch does not requeue"
 for n in tau0.4 tau0.5 tau0.6; do
   cmp "$work/a/points/$n/point.ini" "$work/g/points/$n/point.ini" || fail "$n: emitted config differs"
 done
+# Niceness: each point runs in its own session, which gdem-study gives its own niceness.
+if [ -e /proc/self/autogroup ]; then
+  want=$(nice -n 7 nice)
+  cat >"$work/nice.sh" <<SH
+#!/usr/bin/env bash
+for i in \$(seq 50); do grep -q "nice $want\$" /proc/self/autogroup && break; sleep 0.1; done
+cat /proc/self/autogroup >>"$work/nice.txt"
+exec "$(realpath "$GDEM_RUN")" "\$@"
+SH
+  chmod +x "$work/nice.sh"
+  sed 's/^tau_over_p = .*/tau_over_p = 0.5/' "$smoke" >"$work/nice.ini"
+  GDEM_RUN=$work/nice.sh nice -n 7 "$study" run "$work/nice.ini" --out "$work/n" >/dev/null 2>&1 ||
+    fail "the niced study exit $?"
+  grep -q "nice $want\$" "$work/nice.txt" || fail "the point's session is not at nice $want: $(cat "$work/nice.txt")"
+fi
 echo "study_cli: all checks passed"
