@@ -150,7 +150,7 @@ def tables(pts):
     return "\n".join(lines) + "\n"
 
 
-def figure(pts, path):
+def figure(pts, path, since):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -176,7 +176,7 @@ def figure(pts, path):
     ax[0].set_xscale("log")
     ax[0].set_yscale("log")
     ax[0].set_xlim(left=10)
-    ax[0].set_xlabel("time since the shear stress is on [sqrt(m/kn)]")
+    ax[0].set_xlabel(f"time since {since} [sqrt(m/kn)]")
     ax[0].set_ylabel("current-frame shear strain g")
     ax[0].set_title("(a) strain against time (v: time to arrest)")
     ax[0].legend(fontsize=7, loc="upper left")
@@ -251,6 +251,8 @@ def main():
     ap.add_argument("--md")
     ap.add_argument("--csv")
     ap.add_argument("--png")
+    ap.add_argument("--since", default="the shear stress is on",
+                    help="what the times count from, for the figure's axis")
     a = ap.parse_args()
     pts = []
     for d in a.dirs:
@@ -274,7 +276,7 @@ def main():
             for p in pts:
                 w.writerow([f"{p[k]:.6g}" if isinstance(p[k], float) else p[k] for k in keys])
     if a.png:
-        figure(pts, a.png)
+        figure(pts, a.png, a.since)
 
 
 if __name__ == "__main__":
