@@ -104,7 +104,7 @@ INI
 "$study" run "$work/acc.ini" --out "$work/acc" --jobs 2 >/dev/null 2>"$work/acc.err" ||
   { cat "$work/acc.err"; fail "runaway study exit $?"; }
 slow=mus0.3_tau0.5_steps20000 fast=mus0.0_tau0.42_steps100000
-grep -q "point $slow: runaway after 0.558 units of strain in its window, fewer than 20; continuing to 40000 steps" \
+grep -q "point $slow: runaway after 0.558 units of strain in its window, less than 20; continuing to 40000 steps" \
   "$work/acc.err" || { cat "$work/acc.err"; fail "the accelerating point did not continue"; }
 grep -q "^$slow,completed,.*,constant_stress,160000," "$work/acc/study.csv" ||
   fail "the accelerating point did not continue to max_steps"
