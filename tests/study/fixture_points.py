@@ -6,7 +6,7 @@ point.ini, run/thermo.csv (synthetic production series) and run/summary.json.
 
 KIND: steady (certified steady), stationary (not certified, phi and I without drift), small
 (not certified, phi falling by 0.35% and I growing by 2% between the window's halves, beyond
-their errors), noisy (phi falling by 3% within its large drift error), runaway (phi falling,
+their errors), stops (flowing, then I = 0 from early in the window), noisy (phi falling by 3% within its large drift error), runaway (phi falling,
 I growing), unsteady (phi rising, I falling), arrested, failed (gdem-run's runaway diagnosis, no
 summary); legacy-KIND: KIND with a summary without steady.drift (an older gdem-run)."""
 import json
@@ -76,6 +76,8 @@ def main():
         phi, inertial = series(kind, float(tau), rng)
         if kind == "arrested":
             inertial = [0.0] * ROWS
+        if kind == "stops":  # flows, then arrests in the first half of the window
+            inertial = [v if k < 260 else 0.0 for k, v in enumerate(inertial)]
         with open(os.path.join(folder, "run", "thermo.csv"), "w") as f:
             f.write(",".join(HEADER) + "\n")
             for k in range(ROWS):

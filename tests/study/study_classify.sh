@@ -5,7 +5,8 @@
 # within large errors is flowing; a summary without the drift test (older gdem-run) is judged
 # from the thermo.csv means. Runaway and unsteady points are marked in study.csv, the table and
 # the figures' caption and left out of the calibration, while arrested points are kept
-# (gdem-calibrate lists them), marked ARR with the steps they ran.
+# (gdem-calibrate lists them), marked ARR with the steps they ran; a flow that stops within its
+# window is arrested too, and not calibrated.
 #   study_classify.sh GDEM_STUDY SOURCE_DIR
 source "$(dirname "$0")/common.sh"
 d=$work/study
@@ -15,7 +16,7 @@ python3 "$src/tests/study/fixture_points.py" "$d" \
   noisy:0.3:0.52:1:1000:1e-4:noisy runaway:0.3:0.65:1:1000:1e-4:runaway \
   unsteady:0.3:0.4:1:1000:1e-4:unsteady arrested:0.3:0.3:1:1000:1e-4:arrested \
   failed:0.3:0.7:1:1000:1e-4:failed oldflow:0.3:0.47:1:1000:1e-4:legacy-stationary \
-  oldrun:0.3:0.62:1:1000:1e-4:legacy-runaway
+  oldrun:0.3:0.62:1:1000:1e-4:legacy-runaway stops:0.3:0.33:1:1000:1e-4:stops
 # A stand-in gdem-calibrate that records the summaries it is given.
 printf '#!/bin/sh\necho "$@" >>%s\n' "$work/calls" >"$work/cal"
 chmod +x "$work/cal"
@@ -29,7 +30,7 @@ import csv, sys
 rows = {r["point"]: r for r in csv.DictReader(open(sys.argv[1]))}
 want = {"steady": "flowing", "flow": "flowing", "flow2": "flowing", "small": "flowing",
         "noisy": "flowing", "runaway": "runaway", "unsteady": "unsteady", "arrested": "arrested",
-        "failed": "runaway", "oldflow": "flowing", "oldrun": "runaway"}
+        "failed": "runaway", "oldflow": "flowing", "oldrun": "runaway", "stops": "arrested"}
 got = {k: rows[k]["regime"] for k in want}
 assert got == want, got
 x = lambda r, k: float(r[k])
@@ -62,13 +63,15 @@ grep -q "^small .* flowing " "$work/out.txt" || fail "the table does not mark th
 grep -q "^unsteady .* UNSTEADY " "$work/out.txt" || fail "the table does not mark the unsteady point"
 grep -q "^arrested .* ARR  *40000 " "$work/out.txt" ||
   fail "the table does not mark the arrested point with its steps"
-grep -q "10 completed (6 flowing, 2 runaway, 1 unsteady, 1 arrested)" "$work/out.txt" ||
+grep -q "^stops .* ARR .* 0.3300 ± 0.0010\* " "$work/out.txt" ||
+  fail "the table does not mark the point that stopped in its window arrested"
+grep -q "11 completed (6 flowing, 2 runaway, 1 unsteady, 2 arrested)" "$work/out.txt" ||
   { head -1 "$work/out.txt"; fail "the counts do not give the regimes"; }
 calls=$(cat "$work/calls")
 for n in steady flow flow2 small noisy oldflow arrested; do
   grep -q "points/$n/run/summary.json" <<<"$calls" || fail "$n not calibrated"
 done
-for n in runaway oldrun unsteady failed; do
+for n in runaway oldrun unsteady failed stops; do
   ! grep -q "points/$n/run/summary.json" <<<"$calls" || fail "$n calibrated"
 done
 if python3 -c 'import matplotlib' 2>/dev/null || /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
@@ -76,7 +79,7 @@ if python3 -c 'import matplotlib' 2>/dev/null || /usr/bin/python3 -c 'import mat
   cap=$d/figures/caption.txt
   grep -q "2 runaway (crosses, not fitted: mu_s 0.3 tau/p 0.62 seed 1, mu_s 0.3 tau/p 0.65 seed 1)" "$cap" &&
     grep -q "1 unsteady (plus signs, not fitted: mu_s 0.3 tau/p 0.4 seed 1)" "$cap" &&
-    grep -q "1 arrested (triangles at the left edge, each run through all its steps; mu_s 0.3: tau/p 0.3)" "$cap" || { cat "$cap"; fail "the caption does not list the regimes"; }
+    grep -q "2 arrested (triangles at the left edge, each run through all its steps; mu_s 0.3: tau/p 0.3, 0.33)" "$cap" || { cat "$cap"; fail "the caption does not list the regimes"; }
   [ -s "$d/figures/friction_and_phi.png" ] || fail "no figure"
 fi
 echo "study_classify: all checks passed"
