@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Build the libFuzzer targets of fuzz/ with clang (-fsanitize=fuzzer,address) into build/fuzz and
 # run each for SECONDS (default 60), starting from fuzz/corpus/<target> and fuzz/regressions/<target>.
-# A crash leaves its input in build/fuzz/artifacts/<target>/ and makes the script exit 1; keep it
-# under fuzz/regressions/<target>/ once fixed (fuzz/replay_main.cpp feeds such files to a target).
+# A crash, or an input taking over 10 s, leaves that input in build/fuzz/artifacts/<target>/ and
+# makes the script exit 1; keep it under fuzz/regressions/<target>/ once fixed
+# (fuzz/replay_main.cpp feeds such files to a target).
 # usage: scripts/fuzz.sh [SECONDS]
 set -eu
 seconds=${1:-60}
@@ -20,7 +21,7 @@ for t in config checkpoint lammps_data; do
   "$cxx" "${flags[@]}" "$root/fuzz/fuzz_$t.cpp" -o "$out/fuzz_$t" "${libs[@]}"
   mkdir -p "$out/corpus/$t" "$out/artifacts/$t"
   echo "== run fuzz_$t for ${seconds}s"
-  if ! "$out/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=2048 -max_len=4096 \
+  if ! "$out/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
       -artifact_prefix="$out/artifacts/$t/" "$out/corpus/$t" "$root/fuzz/corpus/$t" \
       "$root/fuzz/regressions/$t" 2>"$out/fuzz_$t.log"; then
     echo "fuzz_$t: crash, see $out/fuzz_$t.log and $out/artifacts/$t/"

@@ -105,6 +105,7 @@ function(gdem_add_fuzz_replay target)
   add_test(NAME fuzz_replay_${target}
            COMMAND fuzz_replay_${target} ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target}
                    ${PROJECT_SOURCE_DIR}/fuzz/regressions/${target})
+  set_tests_properties(fuzz_replay_${target} PROPERTIES TIMEOUT 60)
 endfunction()
 gdem_add_fuzz_replay(checkpoint)
 gdem_add_fuzz_replay(lammps_data)

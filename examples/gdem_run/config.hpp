@@ -96,6 +96,38 @@ inline std::string names(const std::vector<policy_info>& kind, const char* sep =
     out += (out.empty() ? "" : sep) + p.name;
   return out;
 }
+
+/// Boost's error text, its placeholders filled in one pass over the template: Boost rescans what
+/// it inserts, so a value or key holding "%value%" would be expanded forever.
+class option_error_text : public po::error_with_option_name {
+public:
+  explicit option_error_text(const po::error_with_option_name& e) : po::error_with_option_name(e) {}
+
+protected:
+  void substitute_placeholders(const std::string& error_template) const override {
+    auto subs = m_substitutions;
+    subs["canonical_option"] = get_canonical_option_name();
+    subs["prefix"] = get_canonical_option_prefix();
+    std::string t = error_template;
+    for (const auto& [name, from_to] : m_substitution_defaults)
+      if (subs[name].empty())
+        for (auto pos = t.find(from_to.first); pos != std::string::npos;
+             pos = t.find(from_to.first, pos + from_to.second.size()))
+          t.replace(pos, from_to.first.size(), from_to.second);
+    m_message.clear();
+    for (std::size_t i = 0; i < t.size();) {
+      const auto end = t[i] == '%' ? t.find('%', i + 1) : std::string::npos;
+      const auto it =
+          end == std::string::npos ? subs.end() : subs.find(t.substr(i + 1, end - i - 1));
+      if (it == subs.end()) {
+        m_message += t[i++];
+      } else {
+        m_message += it->second;
+        i = end + 1;
+      }
+    }
+  }
+};
 } // namespace detail
 
 /// The integer keys: parsed as text, so that "-10" or "1e3" is refused instead of wrapped.
@@ -386,7 +418,8 @@ inline bool parse(int argc, const char* const* argv, config& c, const catalogue&
   po::variables_map vm;
   auto rethrow = [](const po::error& e) -> void {
     // Name the key in our own format: "<key>: <what>".
-    std::string what = e.what();
+    const auto* named = dynamic_cast<const po::error_with_option_name*>(&e);
+    std::string what = named ? detail::option_error_text(*named).what() : e.what();
     std::string key;
     if (const auto* u = dynamic_cast<const po::unknown_option*>(&e)) {
       std::string name = u->get_option_name();
@@ -404,17 +437,6 @@ inline bool parse(int argc, const char* const* argv, config& c, const catalogue&
       key.erase(key.begin());
     throw gdem::parameter_error(key.empty() ? std::string("config") : key, what);
   };
-  // No key holds '%'; Boost's error text would expand one such as "%original_token%" forever.
-  auto check_key = [](std::string key) {
-    key = key.substr(0, key.find('='));
-    key.erase(key.find_last_not_of(" \t") + 1);
-    if (key.find('%') != std::string::npos)
-      throw gdem::parameter_error(key.substr(std::min(key.size(), key.find_first_not_of("- \t"))),
-                                  "unknown key (see gdem-run --help)");
-  };
-  for (int i = 1; i < argc; ++i)
-    if (argv[i][0] == '-')
-      check_key(argv[i]);
   try {
     po::store(po::command_line_parser(argc, argv).options(all).positional(pos).run(), vm);
     if (vm.count("help")) {
@@ -440,16 +462,7 @@ inline bool parse(int argc, const char* const* argv, config& c, const catalogue&
       std::ifstream in(file);
       if (!in)
         throw gdem::parameter_error("config", "cannot open file '" + file + "'");
-      std::stringstream text;
-      text << in.rdbuf();
-      for (std::string line; std::getline(text, line);) {
-        const auto first = line.find_first_not_of(" \t");
-        if (first != std::string::npos && line[first] != '#' && line[first] != ';')
-          check_key(line);
-      }
-      text.clear();
-      text.seekg(0);
-      po::store(po::parse_config_file(text, desc, /*allow_unregistered=*/false), vm);
+      po::store(po::parse_config_file(in, desc, /*allow_unregistered=*/false), vm);
       c.config_file = file;
     }
     po::notify(vm);

@@ -97,10 +97,18 @@ for name in "hooke | frictionless | hertz_mindlin" \
             "nested_verlet_list | verlet_list | linked_cells | all_pairs"; do
   if tr -s '[:space:]' ' ' <<<"$help" | grep -qF -- "$name"; then pass=$((pass+1)); else echo "FAIL: --help lacks '$name'"; fail=$((fail+1)); fi
 done
-# A key holding a Boost placeholder ("%original_token%") is refused at once, not expanded forever.
+# A key, value or line holding a Boost placeholder ("%value%") is refused at once, not expanded forever.
 msg=$(timeout -s KILL 20 "$run" '--run.s%original_token%=1' 2>&1)
 check "'%' in a command-line key: exit 1 naming it" "[ $? -eq 1 ] && grep -qF 'run.s%original_token%: unknown key' <<<\"\$msg\""
 printf '[run]\n# 50%% = half\ns%%original_token%% = 1\n' >"$tmp/pct.ini"
 msg=$(timeout -s KILL 20 "$run" "$tmp/pct.ini" 2>&1)
 check "'%' in a file's key: exit 1 naming it" "[ $? -eq 1 ] && grep -qF 's%original_token%: unknown key' <<<\"\$msg\""
+msg=$(timeout -s KILL 20 "$run" '--contact.friction=%value%' 2>&1)
+check "'%value%' as a value: exit 1 quoting it" "[ $? -eq 1 ] && grep -qF \"contact.friction: the argument ('%value%')\" <<<\"\$msg\""
+printf '[contact]\nfriction = x%%value%%\n' >"$tmp/pct2.ini"
+msg=$(timeout -s KILL 20 "$run" "$tmp/pct2.ini" 2>&1)
+check "'%' in a file's value: exit 1 naming the key" "[ $? -eq 1 ] && grep -qF \"friction: the argument ('x%value%')\" <<<\"\$msg\""
+printf '[contact]\n%%invalid_line%%\n' >"$tmp/pct3.ini"
+msg=$(timeout -s KILL 20 "$run" "$tmp/pct3.ini" 2>&1)
+check "'%' in a file's invalid line: exit 1 quoting it" "[ $? -eq 1 ] && grep -qF \"invalid line '%invalid_line%'\" <<<\"\$msg\""
 finish
