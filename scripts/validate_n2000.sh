@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The three-friction study at N = 2000 (docs/validation.md, "Three frictions at N = 2000"): the
-# studies of docs/validation/paper_n2000/ one after the other, JOBS points at a time, each point
-# continued until certified steady, then the three drawn together in OUT/figures.
+# The three-friction study at N = 2000 (docs/validation.md, "Three frictions at N = 2000" and
+# "Near yield"): the studies of docs/validation/paper_n2000/ one after the other, JOBS points at a
+# time, each point continued until certified steady; then the friction folders laid out as
+# published (OUT/published/mu*: tables, calibration, summaries), the near-yield runs merged into
+# them, and the three drawn together in OUT/published/figures with Table 1 side by side.
 # Resumable: rerun the same command after an interruption (SIGTERM to gdem-study).
 #
 #   scripts/validate_n2000.sh [OUT] [JOBS]          # default out/paper_n2000, 2 jobs
@@ -10,10 +12,30 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-out/paper_n2000}
 jobs=${2:-2}
 study=${GDEM_STUDY:-$here/scripts/gdem-study}
-for mu in 0.3 0.1 0; do
-  "$study" run "$here/docs/validation/paper_n2000/mu$mu.ini" --out "$out/mu$mu" --jobs "$jobs" ||
+val=$here/docs/validation
+for s in mu0.3 mu0.1 mu0 near_yield; do
+  "$study" run "$val/paper_n2000/$s.ini" --out "$out/$s" --jobs "$jobs" ||
     [ $? = 3 ] # a failed point leaves the others in study.csv
 done
-"$study" plot "$out/mu0" "$out/mu0.1" "$out/mu0.3" --out "$out"
-python3 "$here/docs/validation/table1.py" "$out/mu0" "$out/mu0.1" "$out/mu0.3" >"$out/table1.md"
-echo "validate_n2000: figures in $out/figures, Table 1 side by side in $out/table1.md"
+pub=$out/published
+for mu in 0.3 0.1 0; do
+  d=$pub/mu$mu
+  rm -rf "$d"
+  mkdir -p "$d/summaries"
+  for f in study.csv table.txt calibration.csv calibration.json; do
+    [ ! -f "$out/mu$mu/$f" ] || cp "$out/mu$mu/$f" "$d/"
+  done
+  for s in "$out/mu$mu"/points/*/run/summary.json; do
+    [ ! -f "$s" ] || cp "$s" "$d/summaries/$(basename "$(dirname "$(dirname "$s")")").json"
+  done
+done
+python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.3" 0.3
+python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.1" 0.1
+python3 "$val/arrest/time_to_arrest.py" "$out/near_yield" --md "$pub/near_yield_arrest.md" \
+  --csv "$pub/near_yield_arrest.csv" --png "$pub/near_yield_arrest.png"
+for mu in 0.3 0.1 0; do
+  "$study" plot "$pub/mu$mu"
+done
+"$study" plot "$pub/mu0" "$pub/mu0.1" "$pub/mu0.3" --out "$pub"
+python3 "$val/table1.py" "$pub/mu0" "$pub/mu0.1" "$pub/mu0.3" >"$pub/table1.md"
+echo "validate_n2000: friction folders and figures in $pub, Table 1 side by side in $pub/table1.md"
