@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Build gdem from scratch and run its tests.
 #   bash scripts/test.sh              Release build: all tests, then install + downstream check
-#   bash scripts/test.sh --sanitize   Debug build (-O1) with AddressSanitizer + UBSan: the doctest
-#                                     suites (the gdem-run CLI tests run in the Release pass)
+#   bash scripts/test.sh --sanitize   Debug build (-O1, Clang) with AddressSanitizer + UBSan: the
+#                                     doctest suites (the gdem-run CLI tests run in the Release pass)
 #   bash scripts/test.sh --tsan       Debug build (-O1, Clang) with ThreadSanitizer, OpenMP through
 #                                     LLVM's libomp and its Archer tool: the doctest suites but the
 #                                     allocation counter (tests/CMakeLists.txt)
@@ -22,12 +22,15 @@ if [ "${1:-}" = "--tsan" ]; then
 fi
 bash scripts/deps.sh
 if [ "${1:-}" = "--sanitize" ]; then
+  # Clang: it builds these suites in half GCC's time; GCC's warnings are checked by the Release pass.
+  bash scripts/deps.sh clang libomp-dev
   b=build/sanitize
-  cmake -S . -B $b -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DGDEM_SANITIZE=ON \
+  cmake -S . -B $b -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=Debug \
+        -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" -DGDEM_SANITIZE=ON \
         -DGDEM_BUILD_BENCHMARKS=OFF -DGDEM_BUILD_EXAMPLES=OFF
   cmake --build $b -j"$jobs"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir $b --output-on-failure -j"$jobs"
+    LSAN_OPTIONS=suppressions=$PWD/tests/lsan.supp ctest --test-dir $b --output-on-failure -j"$jobs"
   exit 0
 fi
 b=build/release
