@@ -16,6 +16,8 @@
 #include <gdem/fit/power_law.hpp>
 #include <gdem/stats/blocking.hpp>
 
+#include "../common/option_errors.hpp"
+
 #include <boost/program_options.hpp>
 #include <boost/property_tree/json_parser.hpp>
 #include <boost/property_tree/ptree.hpp>
@@ -206,7 +208,7 @@ int main(int argc, char** argv) {
     po::store(po::command_line_parser(argc, argv).options(desc).positional(pos).run(), vm);
     po::notify(vm);
   } catch (const po::error& e) {
-    std::cerr << "gdem-calibrate: " << e.what() << "\n" << desc << "\n";
+    std::cerr << "gdem-calibrate: " << gdem_cli::message(e) << "\n" << desc << "\n";
     return 2;
   }
   if (vm.count("help") || files.empty()) {

@@ -8,6 +8,8 @@
 
 #include <gdem/core/types.hpp>
 
+#include "../common/option_errors.hpp"
+
 #include <boost/program_options.hpp>
 
 #include <filesystem>
@@ -97,37 +99,6 @@ inline std::string names(const std::vector<policy_info>& kind, const char* sep =
   return out;
 }
 
-/// Boost's error text, its placeholders filled in one pass over the template: Boost rescans what
-/// it inserts, so a value or key holding "%value%" would be expanded forever.
-class option_error_text : public po::error_with_option_name {
-public:
-  explicit option_error_text(const po::error_with_option_name& e) : po::error_with_option_name(e) {}
-
-protected:
-  void substitute_placeholders(const std::string& error_template) const override {
-    auto subs = m_substitutions;
-    subs["canonical_option"] = get_canonical_option_name();
-    subs["prefix"] = get_canonical_option_prefix();
-    std::string t = error_template;
-    for (const auto& [name, from_to] : m_substitution_defaults)
-      if (subs[name].empty())
-        for (auto pos = t.find(from_to.first); pos != std::string::npos;
-             pos = t.find(from_to.first, pos + from_to.second.size()))
-          t.replace(pos, from_to.first.size(), from_to.second);
-    m_message.clear();
-    for (std::size_t i = 0; i < t.size();) {
-      const auto end = t[i] == '%' ? t.find('%', i + 1) : std::string::npos;
-      const auto it =
-          end == std::string::npos ? subs.end() : subs.find(t.substr(i + 1, end - i - 1));
-      if (it == subs.end()) {
-        m_message += t[i++];
-      } else {
-        m_message += it->second;
-        i = end + 1;
-      }
-    }
-  }
-};
 } // namespace detail
 
 /// The integer keys: parsed as text, so that "-10" or "1e3" is refused instead of wrapped.
@@ -418,27 +389,25 @@ inline bool parse(int argc, const char* const* argv, config& c, const catalogue&
   po::variables_map vm;
   auto rethrow = [](const po::error& e) -> void {
     // Name the key in our own format: "<key>: <what>".
-    const auto* named = dynamic_cast<const po::error_with_option_name*>(&e);
-    std::string what = named ? detail::option_error_text(*named).what() : e.what();
-    std::string key;
+    const std::string what = gdem_cli::message(e);
     if (const auto* u = dynamic_cast<const po::unknown_option*>(&e)) {
       std::string name = u->get_option_name();
       name = name.substr(std::min(name.size(), name.find_first_not_of('-')));
       name = name.substr(0, name.find('='));
       throw gdem::parameter_error(name, "unknown key (see gdem-run --help)");
     }
-    if (const auto* iv = dynamic_cast<const po::invalid_option_value*>(&e))
-      key = iv->get_option_name();
-    else if (const auto* ic = dynamic_cast<const po::invalid_config_file_syntax*>(&e))
-      key = ic->get_option_name();
-    else if (const auto* mo = dynamic_cast<const po::multiple_occurrences*>(&e))
-      key = mo->get_option_name();
+    const auto* named = dynamic_cast<const po::error_with_option_name*>(&e);
+    std::string key = named ? named->get_option_name() : std::string();
     while (!key.empty() && key.front() == '-')
       key.erase(key.begin());
     throw gdem::parameter_error(key.empty() ? std::string("config") : key, what);
   };
   try {
-    po::store(po::command_line_parser(argc, argv).options(all).positional(pos).run(), vm);
+    // Keys in full, as in the file: no abbreviation ("--run.st") stands for a key.
+    constexpr int style =
+        po::command_line_style::default_style & ~po::command_line_style::allow_guessing;
+    po::store(po::command_line_parser(argc, argv).options(all).positional(pos).style(style).run(),
+              vm);
     if (vm.count("help")) {
       help_out << "usage: gdem-run [FILE | --config FILE] [--section.key=value ...]\n\n"
                << desc << "\n";

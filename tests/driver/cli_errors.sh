@@ -97,7 +97,7 @@ for name in "hooke | frictionless | hertz_mindlin" \
             "nested_verlet_list | verlet_list | linked_cells | all_pairs"; do
   if tr -s '[:space:]' ' ' <<<"$help" | grep -qF -- "$name"; then pass=$((pass+1)); else echo "FAIL: --help lacks '$name'"; fail=$((fail+1)); fi
 done
-# A key, value or line holding a Boost placeholder ("%value%") is refused at once, not expanded forever.
+# An error quoting a Boost placeholder ("%value%") is written at once, not expanded forever.
 msg=$(timeout -s KILL 20 "$run" '--run.s%original_token%=1' 2>&1)
 check "'%' in a command-line key: exit 1 naming it" "[ $? -eq 1 ] && grep -qF 'run.s%original_token%: unknown key' <<<\"\$msg\""
 printf '[run]\n# 50%% = half\ns%%original_token%% = 1\n' >"$tmp/pct.ini"
@@ -111,4 +111,9 @@ check "'%' in a file's value: exit 1 naming the key" "[ $? -eq 1 ] && grep -qF \
 printf '[contact]\n%%invalid_line%%\n' >"$tmp/pct3.ini"
 msg=$(timeout -s KILL 20 "$run" "$tmp/pct3.ini" 2>&1)
 check "'%' in a file's invalid line: exit 1 quoting it" "[ $? -eq 1 ] && grep -qF \"invalid line '%invalid_line%'\" <<<\"\$msg\""
+# Keys in full on the command line, as in the file: an abbreviation is an unknown key.
+msg=$("$run" --run.st=5 2>&1)
+check "an abbreviated key: exit 1 naming it" "[ $? -eq 1 ] && grep -qF 'run.st: unknown key' <<<\"\$msg\""
+msg=$("$run" --run.overwrite=maybe 2>&1)
+check "a bad boolean: exit 1 naming its key" "[ $? -eq 1 ] && grep -qF 'run.overwrite: ' <<<\"\$msg\""
 finish

@@ -73,5 +73,10 @@ assert len(rows) == 12
 print("fits", sorted(fits))
 PY
   grep -q "mu_s=0.3 N=2000 mu1" "$work/out2.txt" || fail "the printed calibration does not name the groups"
+  # A bad option is named at once (exit 2), even one holding a Boost placeholder.
+  rc=0
+  timeout -s KILL 20 "$real" '--x%canonical_option%' >/dev/null 2>"$work/err3.txt" || rc=$?
+  [ $rc = 2 ] && grep -qF "'--x%canonical_option%'" "$work/err3.txt" ||
+    fail "gdem-calibrate on an unknown option with '%': exit $rc"
 fi
 echo "study_calibrate: all checks passed"
