@@ -8,6 +8,7 @@
 set -eu
 seconds=${1:-60}
 root=$(cd "$(dirname "$0")/.." && pwd)
+bash "$root/scripts/deps.sh" clang libclang-rt-dev
 out=$root/build/fuzz
 mkdir -p "$out"
 cxx=${CXX_FUZZ:-clang++}
@@ -24,7 +25,7 @@ for t in config checkpoint lammps_data; do
   if ! "$out/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=4096 \
       -artifact_prefix="$out/artifacts/$t/" "$out/corpus/$t" "$root/fuzz/corpus/$t" \
       "$root/fuzz/regressions/$t" 2>"$out/fuzz_$t.log"; then
-    echo "fuzz_$t: crash, see $out/fuzz_$t.log and $out/artifacts/$t/"
+    echo "fuzz_$t: crash or timeout, see $out/fuzz_$t.log and $out/artifacts/$t/"
     status=1
   fi
   tail -n 3 "$out/fuzz_$t.log"
