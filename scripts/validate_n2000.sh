@@ -2,8 +2,8 @@
 # The three-friction study at N = 2000 (docs/validation.md, "Three frictions at N = 2000" and
 # "Near yield"): the studies of docs/validation/paper_n2000/ one after the other, JOBS points at a
 # time, each point continued until certified steady; then the friction folders laid out as
-# published (OUT/published/mu*: tables, calibration, summaries), the near-yield runs merged into
-# them, and the three drawn together in OUT/published/figures with Table 1 side by side.
+# published (OUT/published/*: tables, calibration, summaries, as in docs/validation/paper_n2000),
+# the near-yield runs merged into them, and the three drawn together with Table 1 side by side.
 # Resumable: rerun the same command after an interruption (SIGTERM to gdem-study).
 #
 #   scripts/validate_n2000.sh [OUT] [JOBS]          # default out/paper_n2000, 2 jobs
@@ -14,25 +14,26 @@ jobs=${2:-2}
 study=${GDEM_STUDY:-$here/scripts/gdem-study}
 val=$here/docs/validation
 for s in mu0.3 mu0.1 mu0 near_yield; do
+  # A failed point (exit 3) leaves the others in study.csv; any other failure stops here.
   "$study" run "$val/paper_n2000/$s.ini" --out "$out/$s" --jobs "$jobs" ||
-    [ $? = 3 ] # a failed point leaves the others in study.csv
+    { rc=$?; [ $rc = 3 ] || exit $rc; }
 done
 pub=$out/published
-for mu in 0.3 0.1 0; do
-  d=$pub/mu$mu
+for s in mu0.3 mu0.1 mu0 near_yield; do
+  d=$pub/$s
   rm -rf "$d"
   mkdir -p "$d/summaries"
   for f in study.csv table.txt calibration.csv calibration.json; do
-    [ ! -f "$out/mu$mu/$f" ] || cp "$out/mu$mu/$f" "$d/"
+    [ ! -f "$out/$s/$f" ] || cp "$out/$s/$f" "$d/"
   done
-  for s in "$out/mu$mu"/points/*/run/summary.json; do
-    [ ! -f "$s" ] || cp "$s" "$d/summaries/$(basename "$(dirname "$(dirname "$s")")").json"
+  for j in "$out/$s"/points/*/run/summary.json; do
+    [ ! -f "$j" ] || cp "$j" "$d/summaries/$(basename "$(dirname "$(dirname "$j")")").json"
   done
 done
 python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.3" 0.3
 python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.1" 0.1
-python3 "$val/arrest/time_to_arrest.py" "$out/near_yield" --md "$pub/near_yield_arrest.md" \
-  --csv "$pub/near_yield_arrest.csv" --png "$pub/near_yield_arrest.png"
+python3 "$val/arrest/time_to_arrest.py" "$out/near_yield" --md "$pub/near_yield/arrest.md" \
+  --csv "$pub/near_yield/arrest.csv" --png "$pub/near_yield/arrest.png"
 for mu in 0.3 0.1 0; do
   "$study" plot "$pub/mu$mu"
 done
