@@ -2,8 +2,8 @@
 """The constant_volume study at the state points a constant_stress study reached, and the
 comparison of the two (docs/validation.md, "Ensemble equivalence").
 
-  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] > cv.ini
-  python3 docs/validation/ensembles/from_stress.py compare DIR CV_DIR
+  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] [--mu_s M] > cv.ini
+  python3 docs/validation/ensembles/from_stress.py compare DIR CV_DIR [--mu_s M]
 
 write: for each tau/p, the seeds of DIR's points are pooled: phi and the imposed
 dv_x/dy = 2 gamma_dot (gamma_dot = |D|, summary.json's, so that |D| matches) become one
@@ -12,7 +12,7 @@ certified steady (until_steady watches p and sigma_xy under constant_volume).
 compare: each constant_volume point beside the constant_stress tau/p it came from: p / p_ext,
 mu_1 and I with their errors and z = difference / combined error.
 DIR may be a study folder (points/NAME/run/summary.json) or a folder of committed summaries
-(summaries/NAME.json).
+(summaries/NAME.json); --mu_s keeps its points of that friction only (for a folder of several).
 """
 import configparser
 import csv
@@ -48,18 +48,20 @@ def value(s, key):
     return (m, e if isinstance(e, (int, float)) else 0.0) if isinstance(m, (int, float)) else None
 
 
-def by_tau(d):
+def by_tau(d, mu_s=None):
     """{tau/p: [summary, ...]} of the flowing points of a constant_stress folder."""
     out = {}
     for s in summaries(d).values():
         prm = s.get("parameters") or {}
+        if mu_s is not None and float(prm.get("contact.friction", "nan")) != mu_s:
+            continue
         if s.get("flowing") and prm.get("ensemble.type", "constant_stress") == "constant_stress":
             out.setdefault(float(prm["ensemble.shear_stress_ratio"]), []).append(s)
     return out
 
 
-def write(d, taus):
-    pts = by_tau(d)
+def write(d, taus, mu_s=None):
+    pts = by_tau(d, mu_s)
     rows = []
     for t in taus:
         ss = pts.get(t)
@@ -73,9 +75,10 @@ def write(d, taus):
     print("# (seeds pooled): " + "; ".join(f"tau/p {t:g} -> phi {p:.5f}, dv_x/dy {r:.6g} "
                                            f"({n} seeds)" for t, p, r, n in rows))
     print("#   python3 docs/validation/ensembles/from_stress.py write DIR "
-          + " ".join(f"{t:g}" for t in taus))
+          + " ".join(f"{t:g}" for t in taus) + ("" if mu_s is None else f" --mu_s {mu_s:g}"))
     print("\n[study]")
-    print(f"name = ensembles_mu{float(prm['contact.friction']):g}")
+    n = int(prm["system.particles"])
+    print(f"name = ensembles_mu{float(prm['contact.friction']):g}" + ("" if n == 2000 else f"_N{n}"))
     print(f"mu_s = {prm['contact.friction']}")
     print(f"N = {prm['system.particles']}")
     print("seeds = 1")
@@ -88,8 +91,8 @@ def write(d, taus):
         print(f"\n[study ensemble.volume_fraction={p:.5f}]\nensemble.shear_rate = {r:.6g}")
 
 
-def compare(d, cv):
-    pts = by_tau(d)
+def compare(d, cv, mu_s=None):
+    pts = by_tau(d, mu_s)
     print("| mu_s | tau/p | phi | dv_x/dy | p / p_ext CS / CV (z) | mu_1 CS / CV (z) | I CS / CV (z) | CV certified |")
     print("| --- " * 8 + "|")
     for n, s in summaries(cv).items():
@@ -117,9 +120,16 @@ def compare(d, cv):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) >= 4 and sys.argv[1] == "write":
-        write(sys.argv[2], [float(x) for x in sys.argv[3:]])
-    elif len(sys.argv) == 4 and sys.argv[1] == "compare":
-        compare(sys.argv[2], sys.argv[3])
+    args, mu = sys.argv[1:], None
+    if "--mu_s" in args:
+        i = args.index("--mu_s")
+        if i + 1 >= len(args):
+            sys.exit("--mu_s needs a friction coefficient")
+        mu = float(args[i + 1])
+        del args[i:i + 2]
+    if len(args) >= 3 and args[0] == "write":
+        write(args[1], [float(x) for x in args[2:]], mu)
+    elif len(args) == 3 and args[0] == "compare":
+        compare(args[1], args[2], mu)
     else:
         sys.exit(__doc__)
