@@ -4,9 +4,10 @@ constant_stress points of docs/validation/paper_n2000, and the fits of mu_1 = mu
 and phi = phi_0 - A4 I^alpha4 with and without the low-I points, and of I <= 0.1 alone (docs/validation.md,
 "Down to I = 1e-3").
 
-  python3 docs/validation/low_inertia/low_inertia.py LOW_DIR CS_ROOT [--md F] [--png F]
+  python3 docs/validation/low_inertia/low_inertia.py LOW_DIR [LOW_DIR ...] CS_ROOT [--md F] [--png F]
 
-LOW_DIR: the low-I study folder (study.csv, points/NAME/run/summary.json or summaries/NAME.json).
+LOW_DIR: a low-I study folder (study.csv, points/NAME/run/summary.json or summaries/NAME.json);
+several (e.g. one per seed) are taken together.
 CS_ROOT: the folder holding mu0/ and mu0.3/ (study folders or their committed copies).
 Points of regime flowing (study.csv) enter the fits; gdem-calibrate (GDEM_CALIBRATE, or the
 build tree's) fits them, seeds of one state point combined, with the errors of I.
@@ -76,7 +77,7 @@ def cell(f, key):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("low")
+    ap.add_argument("low", nargs="+")
     ap.add_argument("cs_root")
     ap.add_argument("--md")
     ap.add_argument("--png")
@@ -86,7 +87,8 @@ def main():
     data = {}
     for mu_s in (0.0, 0.3):
         cs = rows(os.path.join(a.cs_root, f"mu{mu_s:g}"), mu_s)
-        low = rows(a.low, mu_s)
+        low = [r for d in a.low for r in rows(d, mu_s)]
+        low.sort(key=lambda r: (float(r["I"]), int(r["seed"])))
         data[mu_s] = (cs, low)
         paper = GS.paper_curve(mu_s)
         below = [r for r in cs + low if float(r["I"]) <= I_MAX]
@@ -106,8 +108,8 @@ def main():
             (m0, a1, x1), (p0, a4, x4) = paper["mu1"], paper["phi"]
             lines.append(f"| {mu_s:g} | paper | {m0:g} | {a1:g} | {x1:g} | - | {p0:g} | {a4:g} | "
                          f"{x4:g} | - |")
-    lines += ["", "| mu_s | point | ensemble | steps | strain | certified | I | mu_1 | "
-              "paper mu_1(I) | phi | paper phi(I) |", "| --- " * 11 + "|"]
+    lines += ["", "| mu_s | point | seed | ensemble | steps | strain | certified | I | mu_1 | "
+              "paper mu_1(I) | phi | paper phi(I) |", "| --- " * 12 + "|"]
     for mu_s in (0.0, 0.3):
         paper = GS.paper_curve(mu_s)
         for r in data[mu_s][1]:
@@ -115,7 +117,7 @@ def main():
             cert = "yes" if r["steady_state_found"] == "true" and r["plateau_found"] == "true" \
                 else "no"
             lines.append(
-                f"| {mu_s:g} | {r['point']} | {r['ensemble']} | {r['steps']} | "
+                f"| {mu_s:g} | {r['point']} | {r['seed']} | {r['ensemble']} | {r['steps']} | "
                 f"{float(r['strain_in_window']):.2f} | {cert} | "
                 f"{pm(i, float(r['I_err']))} | {pm(float(r['mu1']), float(r['mu1_err']))} | "
                 f"{law('mu1', paper['mu1'], i):.4f} | "
