@@ -17,7 +17,6 @@ Mann-Whitney U test on t_a (normal approximation with ties), censored runs ranke
 t_end). The figure shows S(t) per N, t_a against N, and the strain at t_a against t_a.
 """
 import argparse
-import csv
 import math
 import os
 import sys
@@ -229,13 +228,7 @@ def main():
     ap.add_argument("--csv")
     ap.add_argument("--png")
     a = ap.parse_args()
-    base = os.path.join(a.dir, "points")
-    pts = []
-    for name in sorted(os.listdir(base)):
-        if os.path.exists(os.path.join(base, name, "run", "summary.json")):
-            pts.append(tta.analyse(os.path.join(base, name)))
-        else:
-            print(f"{name}: not completed, left out", file=sys.stderr)
+    pts = tta.load([a.dir])
     if not pts:
         sys.exit(f"{a.dir}: no completed points")
     if len({(p["mu_s"], p["tau_over_p"]) for p in pts}) > 1:
@@ -246,12 +239,9 @@ def main():
     if a.md:
         open(a.md, "w").write(md)
     if a.csv:
-        keys = ["N", "seed", "state", "t_a", "strain_a", "t_a2", "strain_end", "t_end", "steps"]
-        with open(a.csv, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(keys)
-            for p in sorted(pts, key=lambda q: (q["N"], q["seed"])):
-                w.writerow([f"{p[k]:.6g}" if isinstance(p[k], float) else p[k] for k in keys])
+        tta.write_csv(a.csv, sorted(pts, key=lambda q: (q["N"], q["seed"])),
+                      ["N", "seed", "state", "t_a", "strain_a", "t_a2", "strain_end", "t_end",
+                       "steps"])
     if a.png:
         figure(pts, groups, a.png)
 

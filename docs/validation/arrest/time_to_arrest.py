@@ -245,6 +245,27 @@ def figure(pts, path, since):
     fig.savefig(path, dpi=120)
 
 
+def load(dirs):
+    """analyse() of every completed point of the study folders; the others are named and left out."""
+    pts = []
+    for d in dirs:
+        base = os.path.join(d, "points")
+        for name in sorted(os.listdir(base)):
+            if os.path.exists(os.path.join(base, name, "run", "summary.json")):
+                pts.append(analyse(os.path.join(base, name)))
+            else:
+                print(f"{name}: not completed, left out", file=sys.stderr)
+    return pts
+
+
+def write_csv(path, pts, keys):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(keys)
+        for p in pts:
+            w.writerow([f"{p[k]:.6g}" if isinstance(p[k], float) else p[k] for k in keys])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("dirs", nargs="+")
@@ -254,27 +275,15 @@ def main():
     ap.add_argument("--since", default="the shear stress is on",
                     help="what the times count from, for the figure's axis")
     a = ap.parse_args()
-    pts = []
-    for d in a.dirs:
-        base = os.path.join(d, "points")
-        for name in sorted(os.listdir(base)):
-            if os.path.exists(os.path.join(base, name, "run", "summary.json")):
-                pts.append(analyse(os.path.join(base, name)))
-            else:
-                print(f"{name}: not completed, left out", file=sys.stderr)
+    pts = load(a.dirs)
     pts.sort(key=lambda p: (-p["mu_s"], p["tau_over_p"], p["seed"]))
     md = tables(pts)
     print(md, end="")
     if a.md:
         open(a.md, "w").write(md)
     if a.csv:
-        keys = ["mu_s", "tau_over_p", "seed", "N", "state", "t_a", "strain_a", "t_a2", "I",
-                "strain_end", "t_end", "steps"]
-        with open(a.csv, "w", newline="") as f:
-            w = csv.writer(f)
-            w.writerow(keys)
-            for p in pts:
-                w.writerow([f"{p[k]:.6g}" if isinstance(p[k], float) else p[k] for k in keys])
+        write_csv(a.csv, pts, ["mu_s", "tau_over_p", "seed", "N", "state", "t_a", "strain_a",
+                               "t_a2", "I", "strain_end", "t_end", "steps"])
     if a.png:
         figure(pts, a.png, a.since)
 
