@@ -2,8 +2,10 @@
 # gdem-study's until_steady: a flowing point that is not certified steady continues in place,
 # doubling its production steps up to max_steps, and ends with the thermo.csv and state_final.txt
 # of a run of max_steps from the start; an arrested point does not continue; a second run does
-# nothing; a point classed runaway while it still accelerates from rest (less than 20 units of
-# strain in its window) continues, a runaway that has sheared further does not; run-point (the SLURM and GNU parallel path) continues the same way, and a continuation
+# nothing; a finished study asked for more steps continues in place (to the same bytes), one asked
+# for fewer is refused; a point classed runaway while it still accelerates from rest (less than 20
+# units of strain in its window) continues, a runaway that has sheared further does not;
+# run-point (the SLURM and GNU parallel path) continues the same way, and a continuation
 # interrupted by SIGTERM resumes to the same bytes.
 #   study_extend.sh GDEM_STUDY SOURCE_DIR GDEM_RUN GDEM_CALIBRATE
 source "$(dirname "$0")/common.sh"
@@ -52,6 +54,26 @@ logs=$(cat "$work"/a/points/*/gdem-run.log | md5sum)
 "$study" run "$work/ext.ini" --out "$work/a" --jobs 2 >/dev/null 2>"$work/a2.err" || fail "rerun exit $?"
 grep -q "2 finished, 0 to run" "$work/a2.err" || { cat "$work/a2.err"; fail "the rerun did not skip"; }
 [ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "the rerun started gdem-run"
+
+# A study that now asks for more steps continues its finished points in place; fewer is refused.
+sed -e '/until_steady/d' "$work/ext.ini" >"$work/short.ini"
+"$study" run "$work/short.ini" --out "$work/m" --jobs 2 >/dev/null 2>"$work/m1.err" ||
+  { cat "$work/m1.err"; fail "short run exit $?"; }
+sed -e 's/^steps = 6000/steps = 24000/' "$work/short.ini" >"$work/long.ini"
+"$study" run "$work/long.ini" --out "$work/m" --jobs 2 >/dev/null 2>"$work/m2.err" ||
+  { cat "$work/m2.err"; fail "longer run exit $?"; }
+grep -q "0 finished, 2 to run (2 to continue in place)" "$work/m2.err" ||
+  { cat "$work/m2.err"; fail "the longer study did not continue both points"; }
+grep -q -- "--run.restart=points/tau0.6/run/state_final.txt --run.steps=24000" \
+  "$work/m/points/tau0.6/gdem-run.log" || fail "the longer study did not continue tau0.6 in place"
+same_as_ref "$work/m"
+sed -e 's/^steps = 6000/steps = 12000/' "$work/short.ini" >"$work/fewer.ini"
+set +e
+"$study" run "$work/fewer.ini" --out "$work/m" >/dev/null 2>"$work/m3.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "finished with another config" "$work/m3.err" ||
+  { cat "$work/m3.err"; fail "fewer steps than run were not refused (exit $rc)"; }
 
 # run-point, with the last continuation stopped by SIGTERM half-way, then resumed.
 cat >"$work/stop.sh" <<SH
