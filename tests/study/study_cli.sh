@@ -96,6 +96,13 @@ set +e
 rc=$?
 set -e
 [ $rc = 1 ] && grep -q "study.tau_over_p" "$work/e.err" || fail "bad range not refused with its key"
+printf '[study]\ntau_over_p = range(0.4, 0.6)\n' >"$work/e2.ini"
+set +e
+"$study" run "$work/e2.ini" --out "$work/e" 2>"$work/e2.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "study.tau_over_p: .*range(start, stop, step), stop included" "$work/e2.err" ||
+  { cat "$work/e2.err"; fail "a two-number range not refused with the form it needs"; }
 printf '[study]\nfoo = 1\n' >"$work/f.ini"
 set +e
 "$study" run "$work/f.ini" --out "$work/f" 2>"$work/f.err"
