@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # gdem-study's until_steady: a flowing point that is not certified steady continues in place,
-# doubling its production steps up to max_steps, and ends with the thermo.csv and state_final.txt
-# of a run of max_steps from the start; an arrested point does not continue; a second run does
-# nothing; a finished study asked for more steps continues in place (to the same bytes), one asked
-# for fewer is refused; a point classed runaway while it still accelerates from rest (less than 20
-# units of strain in its window) continues, a runaway that has sheared further does not;
-# run-point (the SLURM and GNU parallel path) continues the same way, and a continuation
-# interrupted by SIGTERM resumes to the same bytes.
+# doubling its production steps up to max_steps (its section's), and ends with the thermo.csv and
+# state_final.txt of a run of max_steps from the start; an arrested point does not continue; a
+# second run does nothing, also when only the order of the keys in point.ini changes; a finished
+# study asked for more steps continues in place (to the same bytes), one asked for fewer is
+# refused; a point classed runaway while it still accelerates from rest (less than 20 units of
+# strain in its window) continues, a runaway that has sheared further does not; run-point (the
+# SLURM and GNU parallel path) continues the same way, and a continuation interrupted by SIGTERM
+# resumes to the same bytes.
 #   study_extend.sh GDEM_STUDY SOURCE_DIR GDEM_RUN GDEM_CALIBRATE
 source "$(dirname "$0")/common.sh"
 export GDEM_RUN=$(realpath "$3") GDEM_CALIBRATE=$4
@@ -20,8 +21,11 @@ p = 1e-4
 seeds = 1
 N = 200
 steps = 6000
-max_steps = 24000
+max_steps = 12000
 until_steady = true
+
+[study tau_over_p=0.6]
+max_steps = 24000
 
 [run]
 sample_every = 50
@@ -54,6 +58,14 @@ logs=$(cat "$work"/a/points/*/gdem-run.log | md5sum)
 "$study" run "$work/ext.ini" --out "$work/a" --jobs 2 >/dev/null 2>"$work/a2.err" || fail "rerun exit $?"
 grep -q "2 finished, 0 to run" "$work/a2.err" || { cat "$work/a2.err"; fail "the rerun did not skip"; }
 [ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "the rerun started gdem-run"
+# Another name and a section that selects by mu_s reorder the keys of each point.ini, not their
+# values: the finished points stay finished.
+sed -e 's/^name = ext/name = ext_renamed/' "$work/ext.ini" >"$work/same.ini"
+printf '\n[study mu_s=0.3]\np = 1e-4\n' >>"$work/same.ini"
+"$study" run "$work/same.ini" --out "$work/a" --jobs 2 >/dev/null 2>"$work/a3.err" ||
+  { cat "$work/a3.err"; fail "the same study, reordered, exit $?"; }
+grep -q "2 finished, 0 to run" "$work/a3.err" || { cat "$work/a3.err"; fail "reordered keys rerun"; }
+[ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "reordered keys started gdem-run"
 
 # A study that now asks for more steps continues its finished points in place; fewer is refused.
 sed -e '/until_steady/d' "$work/ext.ini" >"$work/short.ini"

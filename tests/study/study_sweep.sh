@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # gdem-study's expansion of a study file into points: [study KEY=VALUE] sections give the points
 # with that value their own lists (two frictions with different tau/p lists expand to exactly
-# the intended points, with the right configs); bad sections are refused with their name;
+# the intended points, with the right configs) and their own target_strain and max_steps; bad
+# sections are refused with their name;
 # examples/studies/paper.ini expands to its 48 points. Needs no gdem-run (emit only writes files).
 #   study_sweep.sh GDEM_STUDY SOURCE_DIR
 source "$(dirname "$0")/common.sh"
@@ -63,10 +64,43 @@ printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmu_s = 0.2
 refuse "the selecting key overridden" "a key that selects points cannot be overridden"
 printf '[study]\nmu_s = 0.1, 0.3\np = 1, 2\ntau_over_p = 0.5\n[study mu_s=0.1]\ntau_over_p = 0.4\n[study p=1]\ntau_over_p = 0.3\n' >"$work/bad.ini"
 refuse "two sections for one point" "both set ensemble.shear_stress_ratio for one point"
-printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmax_steps = 10\n' >"$work/bad.ini"
-refuse "a study setting" "'max_steps' is neither a \[study\] shorthand"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmax_steps = ten\n' >"$work/bad.ini"
+refuse "a bad study setting" "\[study mu_s=0.1\] max_steps: 'ten' is not a number"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\nsteps = 100\n[study mu_s=0.1]\ntarget_strain = 2\n' >"$work/bad.ini"
+refuse "target_strain for some points only" "\[study mu_s=0.1\] target_strain: give target_strain in \[study\] too"
+printf '[study]\nmu_s = 0.1, 0.3\np = 1, 2\ntau_over_p = 0.5\n[study mu_s=0.1]\nmax_steps = 10\n[study p=1]\nmax_steps = 20\n' >"$work/bad.ini"
+refuse "two sections' max_steps for one point" "both set max_steps for one point"
+printf '[study]\nmu_s = 0.1\n[study mu_s=0.1]\nname = x\n' >"$work/bad.ini"
+refuse "a study setting that is not per point" "'name' is neither a \[study\] shorthand"
 printf '[study]\nmu_s = 0.1\n[sweep]\nmu_s = 0.2\n' >"$work/bad.ini"
 refuse "an unknown section" "\[sweep\]: unknown section"
+
+# A section's target_strain and max_steps apply to its points only: seed 2 asks for twice the
+# strain of seed 1; tau/p = 0.1 (expected to arrest) runs the max_steps of its friction.
+cat >"$work/own.ini" <<'INI'
+[study]
+mu_s = 0.1, 0.3
+tau_over_p = 0.1, 0.5
+seeds = 1, 2
+N = 200
+target_strain = 5
+max_steps = 2000000
+
+[study mu_s=0.1]
+max_steps = 3000000
+
+[study seeds=2]
+target_strain = 10
+INI
+"$study" emit parallel "$work/own.ini" --out "$work/own" >/dev/null || fail "emit exit $?"
+steps() { sed -n 's/^steps = //p' "$work/own/points/$1/point.ini"; }
+[ "$(steps mus0.1_tau0.1_seed1)" = 3000000 ] && [ "$(steps mus0.3_tau0.1_seed2)" = 2000000 ] ||
+  fail "arresting points: steps $(steps mus0.1_tau0.1_seed1), $(steps mus0.3_tau0.1_seed2)"
+for mu in 0.1 0.3; do
+  s1=$(steps mus${mu}_tau0.5_seed1) s2=$(steps mus${mu}_tau0.5_seed2)
+  [ "$s1" -lt 2000000 ] && [ $((s2 - 2 * s1)) -ge -200 ] && [ $((s2 - 2 * s1)) -le 200 ] ||
+    fail "mu_s $mu: seed 2 runs $s2 steps, not twice seed 1's $s1"
+done
 
 # The paper's study: 8 tau/p of its own per friction, 2 seeds each.
 "$study" emit parallel "$src/examples/studies/paper.ini" --out "$work/paper" >/dev/null
