@@ -78,7 +78,7 @@ endif()
 add_test(NAME study_plot COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_plot.sh
                                  ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_plot PROPERTIES TIMEOUT 120)
-# Study files expanded into points: per-value sections ([study mu_s=0.1]) and paper.ini.
+# Study files expanded into points: per-value sections ([study mu_s=0.1]), the shipped studies.
 add_test(NAME study_sweep COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study/study_sweep.sh
                                   ${PROJECT_SOURCE_DIR}/scripts/gdem-study ${PROJECT_SOURCE_DIR})
 set_tests_properties(study_sweep PROPERTIES TIMEOUT 120)

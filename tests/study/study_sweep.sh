@@ -2,8 +2,9 @@
 # gdem-study's expansion of a study file into points: [study KEY=VALUE] sections give the points
 # with that value their own lists (two frictions with different tau/p lists expand to exactly
 # the intended points, with the right configs) and their own target_strain and max_steps; bad
-# sections are refused with their name;
-# examples/studies/paper.ini expands to its 48 points. Needs no gdem-run (emit only writes files).
+# sections are refused with their name; examples/studies/paper.ini expands to its 48 points and
+# every study file under examples/studies and docs/validation expands. Needs no gdem-run (emit
+# only writes files).
 #   study_sweep.sh GDEM_STUDY SOURCE_DIR
 source "$(dirname "$0")/common.sh"
 export GDEM_RUN=/nonexistent GDEM_CALIBRATE=/nonexistent
@@ -112,4 +113,11 @@ grep -qx "mus0.1_tau0.22_seed1" "$work/paper/points.txt" && grep -qx "mus0.1_tau
   grep -qx "mus0.18_tau0.58_seed1" "$work/paper/points.txt" && grep -qx "mus0.3_tau0.65_seed2" "$work/paper/points.txt" ||
   fail "paper.ini: the per-friction ranges are not the documented ones"
 ! grep -q "^mus0.1_tau0.6" "$work/paper/points.txt" || fail "paper.ini: mu_s 0.1 still runs tau/p 0.6"
+# Every study file the project ships expands to its points.
+while IFS= read -r f; do
+  rm -rf "$work/shipped"
+  "$study" emit parallel "$f" --out "$work/shipped" >/dev/null 2>"$work/shipped.err" ||
+    { cat "$work/shipped.err"; fail "${f#"$src"/} does not expand"; }
+  [ -s "$work/shipped/points.txt" ] || fail "${f#"$src"/} has no points"
+done < <(find "$src/examples/studies" "$src/docs/validation" -name '*.ini' | sort)
 echo "study_sweep: all checks passed"
