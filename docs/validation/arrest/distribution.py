@@ -1,20 +1,24 @@
 #!/usr/bin/env python3
-"""Distribution of the time to arrest over seeds, per N (docs/validation.md).
+"""Distribution of the time to arrest over seeds, per N or per tau/p (docs/validation.md).
 
-  python3 docs/validation/arrest/distribution.py STUDY_DIR [--md FILE] [--csv FILE] [--png FILE]
+  python3 docs/validation/arrest/distribution.py STUDY_DIR [STUDY_DIR ...] [--by N|tau_over_p]
+      [--N N] [--md FILE] [--csv FILE] [--png FILE]
 
-STUDY_DIR is a gdem-study output folder of one mu_s and tau/p, several seeds and N (e.g.
-docs/validation/arrest/distribution.ini). Each point's time to arrest t_a and its state are
+The STUDY_DIRs are gdem-study output folders of one mu_s and several seeds, and either one tau/p
+and several N (--by N, the default; e.g. docs/validation/arrest/distribution.ini) or one N and
+several tau/p (--by tau_over_p; e.g. distance.ini; --N keeps the points of that N only). Each
+point's time to arrest t_a and its state are
 those of time_to_arrest.py (same folder). A run that has not arrested by the end of production
 is censored there: the survival S(t), the fraction of runs still flowing at time t, is exact
 up to the common end time t_end, and the median is given when at least half the runs arrested.
 
-Per N and threshold (I_c = 1e-5 and the looser 1e-4 of time_to_arrest.py): the runs and how
+Per group (N or tau/p) and threshold (I_c = 1e-5 and the looser 1e-4 of time_to_arrest.py): the runs and how
 many arrested; the median, mean and standard deviation of t_a over the arrested runs (the
 coefficient of variation std/mean is 1 for the memoryless exponential distribution); the mean of
-log10 t_a with its standard error; the strain at t_a. Between pairs of N: the two-sided
+log10 t_a with its standard error; the strain at t_a. Between pairs of groups: the two-sided
 Mann-Whitney U test on t_a (normal approximation with ties), censored runs ranked last (tied at
-t_end). The figure shows S(t) per N, t_a against N, and the strain at t_a against t_a.
+t_end). The figure shows S(t) per group, t_a against N or tau/p, and the strain at t_a against
+t_a.
 """
 import argparse
 import math
@@ -31,11 +35,18 @@ T0 = 300.0  # left edge of the survival plot [sqrt(m/kn)]
 THRESHOLDS = (("t_a", tta.I_C), ("t_a2", tta.I_C2))  # key of analyse()'s output, I_c
 
 
-def by_n(pts):
+LABEL = {"N": "N", "tau_over_p": "tau/p"}
+
+
+def grouped(pts, by):
     out = {}
     for p in pts:
-        out.setdefault(p["N"], []).append(p)
+        out.setdefault(p[by], []).append(p)
     return dict(sorted(out.items()))
+
+
+def name(by, v):
+    return f"{v:.2f}" if by == "tau_over_p" else f"{v}"
 
 
 def arrest_times(grp, key="t_a"):
@@ -98,18 +109,24 @@ def f(v, fmt="{:.0f}"):
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else fmt.format(v)
 
 
-def tables(pts, groups):
-    mu, tau = pts[0]["mu_s"], pts[0]["tau_over_p"]
-    lines = [f"mu_s = {mu:g}, tau/p = {tau:.2f}; times in sqrt(m/kn) since the shear stress is on",
+def fixed(pts, by):
+    """What the groups share: 'tau/p = 0.35' (by N) or 'N = 2000' (by tau/p)."""
+    p = pts[0]
+    return f"tau/p = {p['tau_over_p']:.2f}" if by == "N" else f"N = {p['N']}"
+
+
+def tables(pts, groups, by="N"):
+    mu, g = pts[0]["mu_s"], LABEL[by]
+    lines = [f"mu_s = {mu:g}, {fixed(pts, by)}; times in sqrt(m/kn) since the shear stress is on",
              "",
-             "| N | seed | state | t_a | strain at t_a | t_a at I_c = 1e-4 | strain reached |",
+             f"| {g} | seed | state | t_a | strain at t_a | t_a at I_c = 1e-4 | strain reached |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for n, grp in groups.items():
         for p in sorted(grp, key=lambda q: q["seed"]):
-            lines.append(f"| {n} | {p['seed']} | {p['state']} | {f(p['t_a'])} | "
+            lines.append(f"| {name(by, n)} | {p['seed']} | {p['state']} | {f(p['t_a'])} | "
                          f"{f(p['strain_a'], '{:.4f}')} | {f(p['t_a2'])} | "
                          f"{p['strain_end']:.4f} |")
-    lines += ["", "| I_c | N | runs | arrested by t_end | median t_a | mean t_a | std t_a | "
+    lines += ["", f"| I_c | {g} | runs | arrested by t_end | median t_a | mean t_a | std t_a | "
               "std/mean | t_a range | mean log10 t_a | strain at t_a: median (range) |",
               "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for key, ic in THRESHOLDS:
@@ -117,7 +134,7 @@ def tables(pts, groups):
             s = stats(grp, key)
             cv = s["std"] / s["mean"] if s["arrested"] > 1 else math.nan
             lines.append(
-                f"| {ic:g} | {n} | {s['runs']} | {s['arrested']} | {f(s['median'])} | "
+                f"| {ic:g} | {name(by, n)} | {s['runs']} | {s['arrested']} | {f(s['median'])} | "
                 f"{f(s['mean'])} | {f(s['std'])} | {f(cv, '{:.2f}')} | "
                 f"{f(s['min'])}-{f(s['max'])} | "
                 f"{f(s['log_mean'], '{:.3f}')} ± {f(s['log_se'], '{:.3f}')} | "
@@ -125,7 +142,7 @@ def tables(pts, groups):
                 f"{f(s['strain_max'], '{:.3f}')}) |")
     ns = list(groups)
     if len(ns) > 1:
-        lines += ["", "| I_c | N against N | Mann-Whitney U | n1, n2 | p (two-sided) |",
+        lines += ["", f"| I_c | {g} against {g} | Mann-Whitney U | n1, n2 | p (two-sided) |",
                   "| --- | --- | --- | --- | --- |"]
         for key, ic in THRESHOLDS:
             for i in range(len(ns)):
@@ -133,15 +150,17 @@ def tables(pts, groups):
                     a, _ = arrest_times(groups[ns[i]], key)
                     b, _ = arrest_times(groups[ns[j]], key)
                     u, pv = mann_whitney(a, b)
-                    lines.append(f"| {ic:g} | {ns[i]} against {ns[j]} | {u:.1f} | "
+                    lines.append(f"| {ic:g} | {name(by, ns[i])} against {name(by, ns[j])} | "
+                                 f"{u:.1f} | "
                                  f"{len(a)}, {len(b)} | {pv:.2f} |")
-    t_end = min(p["t_end"] for p in pts)
-    lines += ["", f"t_end = {t_end:.0f} sqrt(m/kn) for every run; mean log10 t_a ± its standard "
+    ends = sorted({round(p["t_end"]) for p in pts})
+    t_end = f"{ends[0]}" if len(ends) == 1 else f"{ends[0]}-{ends[-1]}"
+    lines += ["", f"t_end = {t_end} sqrt(m/kn) for every run; mean log10 t_a ± its standard "
               "error; censored runs count in the median and U, not in the mean, std or mean log10."]
     return "\n".join(lines) + "\n"
 
 
-def figure(pts, groups, path):
+def figure(pts, groups, path, by="N"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -158,14 +177,18 @@ def figure(pts, groups, path):
             ax[0].step(np.concatenate([[T0], ts, [t_end]]),
                        np.concatenate([[1.0], alive, [1 - len(ts) / len(t)]]), where="post",
                        color=col, lw=1.8 if key == "t_a" else 1.1, ls=ls,
-                       label=f"N = {n}: {len(ts)} of {len(t)} arrested" if key == "t_a" else None)
+                       label=f"{LABEL[by]} = {name(by, n)}: {len(ts)} of {len(t)} arrested"
+                       if key == "t_a" else None)
             if len(ts) < len(t):
                 ax[0].plot([t_end], [1 - len(ts) / len(t)], "|", color=col, ms=12)
+        # the seeds spread about the group's x; the mean and median just right of it
+        at = (lambda sd: n * (1 + 0.05 * sd)) if by == "N" else (lambda sd: n + 0.006 * sd)
         for p in grp:
-            x = n * (1 + 0.05 * (p["seed"] - 5.5) / 5)
+            x = at((p["seed"] - 5.5) / 5)
             if p["state"] == "arrested":
                 ax[1].plot(x, p["t_a"], "v", color=col, ms=6)
-                ax[2].plot(p["t_a"], p["strain_a"], "v", color=col, ms=6, label=f"N = {n}")
+                ax[2].plot(p["t_a"], p["strain_a"], "v", color=col, ms=6,
+                           label=f"{LABEL[by]} = {name(by, n)}")
             else:
                 ax[1].plot(x, t_end, "^", color=col, mfc="none", ms=6)
             if math.isfinite(p["t_a2"]):
@@ -173,11 +196,11 @@ def figure(pts, groups, path):
         s = stats(grp)
         if s["arrested"] > 1:
             m, e = 10 ** s["log_mean"], s["log_se"]
-            ax[1].errorbar([n * 1.15], [m], yerr=[[m - 10 ** (s["log_mean"] - e)],
+            ax[1].errorbar([at(3)], [m], yerr=[[m - 10 ** (s["log_mean"] - e)],
                                                   [10 ** (s["log_mean"] + e) - m]],
                            fmt="s", color=col, capsize=3, ms=6)
         if not math.isnan(s["median"]):
-            ax[1].plot([n * 1.15], [s["median"]], "_", color="k", ms=14, mew=2)
+            ax[1].plot([at(3)], [s["median"]], "_", color="k", ms=14, mew=2)
     ax[0].set_xscale("log")
     ax[0].set_xlim(T0, None)
     ax[0].set_xlabel("time since the shear stress is on [sqrt(m/kn)]")
@@ -187,11 +210,12 @@ def figure(pts, groups, path):
                     "| : end of the runs (censored)", fontsize=10)
     ax[0].legend(fontsize=8, loc="lower left")
     ns = list(groups)
-    ax[1].set_xscale("log")
+    if by == "N":
+        ax[1].set_xscale("log")
     ax[1].set_xticks(ns)
-    ax[1].set_xticklabels([str(n) for n in ns])
+    ax[1].set_xticklabels([name(by, n) for n in ns])
     ax[1].xaxis.set_minor_formatter(NullFormatter())
-    ax[1].set_xlabel("N")
+    ax[1].set_xlabel(LABEL[by])
     ax[1].set_ylabel("time to arrest t_a [sqrt(m/kn)]")
     ax[1].set_title("(b) t_a per seed (v; D: I_c = 1e-4; ^ not arrested, at t_end);\n"
                     "squares: geometric mean ± s.e., bars: median (I_c = 1e-5)", fontsize=10)
@@ -213,9 +237,9 @@ def figure(pts, groups, path):
     for a in ax:
         a.grid(alpha=0.3)
     p0 = pts[0]
-    fig.suptitle(f"constant_stress, mu_s = {p0['mu_s']:g}, tau/p = {p0['tau_over_p']:.2f}, "
+    fig.suptitle(f"constant_stress, mu_s = {p0['mu_s']:g}, {fixed(pts, by)}, "
                  f"p a/kn = 1e-4, seeds {min(p['seed'] for p in pts)}-"
-                 f"{max(p['seed'] for p in pts)} per N; t_a: |I_W| < I_c from t_a on, "
+                 f"{max(p['seed'] for p in pts)} per {LABEL[by]}; t_a: |I_W| < I_c from t_a on, "
                  f"W = {tta.W:g} sqrt(m/kn)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -223,27 +247,32 @@ def figure(pts, groups, path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("dir")
+    ap.add_argument("dirs", nargs="+")
+    ap.add_argument("--by", choices=tuple(LABEL), default="N",
+                    help="group the runs by N (one tau/p) or by tau/p (one N)")
+    ap.add_argument("--N", type=int, help="only the points of this N")
     ap.add_argument("--md")
     ap.add_argument("--csv")
     ap.add_argument("--png")
     a = ap.parse_args()
-    pts = tta.load([a.dir])
+    pts = [p for p in tta.load(a.dirs) if a.N is None or p["N"] == a.N]
+    where = ", ".join(a.dirs)
     if not pts:
-        sys.exit(f"{a.dir}: no completed points")
-    if len({(p["mu_s"], p["tau_over_p"]) for p in pts}) > 1:
-        sys.exit(f"{a.dir}: points of more than one mu_s and tau/p")
-    groups = by_n(pts)
-    md = tables(pts, groups)
+        sys.exit(f"{where}: no completed points")
+    other = "tau_over_p" if a.by == "N" else "N"
+    if len({(p["mu_s"], p[other]) for p in pts}) > 1:
+        sys.exit(f"{where}: points of more than one mu_s and {LABEL[other]}")
+    groups = grouped(pts, a.by)
+    md = tables(pts, groups, a.by)
     print(md, end="")
     if a.md:
         open(a.md, "w").write(md)
     if a.csv:
-        tta.write_csv(a.csv, sorted(pts, key=lambda q: (q["N"], q["seed"])),
-                      ["N", "seed", "state", "t_a", "strain_a", "t_a2", "strain_end", "t_end",
+        tta.write_csv(a.csv, sorted(pts, key=lambda q: (q[a.by], q["seed"])),
+                      [a.by, "seed", "state", "t_a", "strain_a", "t_a2", "strain_end", "t_end",
                        "steps"])
     if a.png:
-        figure(pts, groups, a.png)
+        figure(pts, groups, a.png, a.by)
 
 
 if __name__ == "__main__":
