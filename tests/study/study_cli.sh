@@ -2,8 +2,9 @@
 # gdem-study on examples/studies/smoke.ini: a second run does nothing; a run killed mid-way and
 # rerun finishes every point once, the resumed one from its checkpoint, and writes the same
 # study.csv byte for byte; a bad point fails alone; a changed config of a finished point is
-# refused; the emitted SLURM and GNU parallel files list the points; under `nice`, the points'
-# sessions get gdem-study's niceness (Linux autogroup scheduling).
+# refused and leaves the folder's study.ini as it was; the emitted SLURM and GNU parallel files
+# list the points; under `nice`, the points' sessions get gdem-study's niceness (Linux autogroup
+# scheduling).
 #   study_cli.sh GDEM_STUDY GDEM_RUN GDEM_CALIBRATE SOURCE_DIR
 set -euo pipefail
 study=$1
@@ -81,6 +82,7 @@ set -e
 
 # A changed config of a finished point is refused, then accepted with --reconfigure.
 sed -e 's/^steps = .*/steps = 2000/' "$smoke" >"$work/changed.ini"
+cp "$work/a/study.ini" "$work/study_before.ini"
 set +e
 "$study" run "$work/changed.ini" --out "$work/a" >/dev/null 2>"$work/d.err"
 rc=$?
@@ -88,6 +90,7 @@ set -e
 [ $rc = 1 ] && grep -q "finished with another config.*--reconfigure" "$work/d.err" ||
   { cat "$work/d.err"; fail "changed config not refused (exit $rc)"; }
 cmp "$work/ref.csv" "$work/a/study.csv" || fail "the refused run changed study.csv"
+cmp "$work/study_before.ini" "$work/a/study.ini" || fail "the refused run replaced study.ini"
 
 # Bad study files name the key.
 printf '[study]\ntau_over_p = range(0.5, 0.4, 0.1)\n' >"$work/e.ini"

@@ -262,6 +262,13 @@ def main():
     other = "tau_over_p" if a.by == "N" else "N"
     if len({(p["mu_s"], p[other]) for p in pts}) > 1:
         sys.exit(f"{where}: points of more than one mu_s and {LABEL[other]}")
+    seen = set()
+    for p in pts:  # a run counted twice would weigh double in the statistics
+        k = (p[a.by], p["seed"])
+        if k in seen:
+            sys.exit(f"{where}: seed {p['seed']} at {LABEL[a.by]} = {name(a.by, p[a.by])} is in "
+                     "more than one folder")
+        seen.add(k)
     groups = grouped(pts, a.by)
     md = tables(pts, groups, a.by)
     print(md, end="")
