@@ -182,7 +182,7 @@ def figure(pts, groups, path, by="N"):
             if len(ts) < len(t):
                 ax[0].plot([t_end], [1 - len(ts) / len(t)], "|", color=col, ms=12)
         # the seeds spread about the group's x; the mean and median just right of it
-        at = (lambda sd: n * (1 + 0.05 * sd)) if by == "N" else (lambda sd: n + 0.006 * sd)
+        at = (lambda sd: n * (1 + 0.05 * sd)) if by == "N" else (lambda sd: n + 0.0035 * sd)
         for p in grp:
             x = at((p["seed"] - 5.5) / 5)
             if p["state"] == "arrested":
@@ -208,7 +208,7 @@ def figure(pts, groups, path, by="N"):
     ax[0].set_ylim(-0.03, 1.03)
     ax[0].set_title("(a) survival, I_c = 1e-5 (solid) and 1e-4 (dashed);\n"
                     "| : end of the runs (censored)", fontsize=10)
-    ax[0].legend(fontsize=8, loc="lower left")
+    ax[0].legend(fontsize=8, loc="upper right")
     ns = list(groups)
     if by == "N":
         ax[1].set_xscale("log")
@@ -224,7 +224,7 @@ def figure(pts, groups, path, by="N"):
     ax[2].set_title("(c) strain at arrest (I_c = 1e-5)", fontsize=10)
     h, l = ax[2].get_legend_handles_labels()
     seen = dict(zip(l, h))
-    ax[2].legend(seen.values(), seen.keys(), fontsize=8, loc="upper right")
+    ax[2].legend(seen.values(), seen.keys(), fontsize=8, loc="lower right")
     for a in ax[1:]:
         a.set_yscale("log")
         a.yaxis.set_major_locator(LogLocator(subs=(1, 2, 5)))
