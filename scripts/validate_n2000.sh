@@ -35,10 +35,10 @@ for s in mu0.3 mu0.1 mu0 near_yield long_flows; do
 done
 python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.3" 0.3
 python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.1" 0.1
-for s in near_yield long_flows; do
-  python3 "$val/arrest/time_to_arrest.py" "$out/$s" --md "$pub/$s/arrest.md" \
-    --csv "$pub/$s/arrest.csv" --png "$pub/$s/arrest.png"
-done
+python3 "$val/arrest/time_to_arrest.py" "$out/near_yield" --md "$pub/near_yield/arrest.md" \
+  --csv "$pub/near_yield/arrest.csv" --png "$pub/near_yield/arrest.png"
+python3 "$val/arrest/time_to_arrest.py" "$out/long_flows" --md "$pub/long_flows/arrest.md" \
+  --csv "$pub/long_flows/arrest.csv"
 for mu in 0.3 0.1 0; do
   "$study" plot "$pub/mu$mu"
 done
