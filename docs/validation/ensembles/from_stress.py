@@ -74,7 +74,7 @@ def write(d, taus, mu_s=None):
     print(f"# constant_volume at the (phi, dv_x/dy = 2 |D|) that constant_stress reached in {d}")
     print("# (seeds pooled): " + "; ".join(f"tau/p {t:g} -> phi {p:.5f}, dv_x/dy {r:.6g} "
                                            f"({n} seeds)" for t, p, r, n in rows))
-    print("#   python3 docs/validation/ensembles/from_stress.py write DIR "
+    print(f"#   python3 docs/validation/ensembles/from_stress.py write {d} "
           + " ".join(f"{t:g}" for t in taus) + ("" if mu_s is None else f" --mu_s {mu_s:g}"))
     print("\n[study]")
     n = int(prm["system.particles"])
