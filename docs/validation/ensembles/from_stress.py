@@ -2,7 +2,7 @@
 """The constant_volume study at the state points a constant_stress study reached, and the
 comparison of the two (docs/validation.md, "Ensemble equivalence").
 
-  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] [--mu_s M] > cv.ini
+  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] [--mu_s M] [--seeds S,..] > cv.ini
   python3 docs/validation/ensembles/from_stress.py compare DIR CV_DIR [--mu_s M]
 
 write: for each tau/p, the seeds of DIR's points are pooled: phi and the imposed
@@ -10,7 +10,8 @@ dv_x/dy = 2 gamma_dot (gamma_dot = |D|, summary.json's, so that |D| matches) bec
 constant_volume point with DIR's friction, N and sample interval, run until its stress is
 certified steady (until_steady watches p and sigma_xy under constant_volume).
 compare: each constant_volume point beside the constant_stress tau/p it came from: p / p_ext,
-mu_1 and I with their errors and z = difference / combined error.
+mu_1 and I with their errors and z = difference / combined error; the seeds of one (phi,
+dv_x/dy) also pooled in a row of their own.
 DIR may be a study folder (points/NAME/run/summary.json) or a folder of committed summaries
 (summaries/NAME.json); --mu_s keeps its points of that friction only (for a folder of several).
 """
@@ -60,7 +61,7 @@ def by_tau(d, mu_s=None):
     return out
 
 
-def write(d, taus, mu_s=None):
+def write(d, taus, mu_s=None, seeds=None):
     pts = by_tau(d, mu_s)
     rows = []
     for t in taus:
@@ -75,13 +76,15 @@ def write(d, taus, mu_s=None):
     print("# (seeds pooled): " + "; ".join(f"tau/p {t:g} -> phi {p:.5f}, dv_x/dy {r:.6g} "
                                            f"({n} seeds)" for t, p, r, n in rows))
     print(f"#   python3 docs/validation/ensembles/from_stress.py write {d} "
-          + " ".join(f"{t:g}" for t in taus) + ("" if mu_s is None else f" --mu_s {mu_s:g}"))
+          + " ".join(f"{t:g}" for t in taus) + ("" if mu_s is None else f" --mu_s {mu_s:g}")
+          + ("" if seeds is None else f" --seeds {','.join(seeds)}"))
     print("\n[study]")
     n = int(prm["system.particles"])
-    print(f"name = ensembles_mu{float(prm['contact.friction']):g}" + ("" if n == 2000 else f"_N{n}"))
+    print(f"name = ensembles_mu{float(prm['contact.friction']):g}" + ("" if n == 2000 else f"_N{n}")
+          + ("" if seeds is None else "_seeds" + "_".join(seeds)))
     print(f"mu_s = {prm['contact.friction']}")
     print(f"N = {prm['system.particles']}")
-    print("seeds = 1")
+    print("seeds = " + ("1" if seeds is None else ", ".join(seeds)))
     print("target_strain = 40\nmin_steps = 400000\nmax_steps = 6000000\nuntil_steady = true")
     print("\n[ensemble]\ntype = constant_volume")
     print("volume_fraction = " + ", ".join(f"{p:.5f}" for _, p, _, _ in rows))
@@ -93,13 +96,17 @@ def write(d, taus, mu_s=None):
 
 def compare(d, cv, mu_s=None):
     pts = by_tau(d, mu_s)
-    print("| mu_s | tau/p | phi | dv_x/dy | p / p_ext CS / CV (z) | mu_1 CS / CV (z) | I CS / CV (z) | CV certified |")
-    print("| --- " * 8 + "|")
+    print("| mu_s | tau/p | phi | dv_x/dy | p / p_ext CS / CV (z) | mu_1 CS / CV (z) | I CS / CV (z) "
+          "| CV certified | CV seed |")
+    print("| --- " * 9 + "|")
+    groups = {}
     for n, s in summaries(cv).items():
         prm = s.get("parameters") or {}
         if "ensemble.volume_fraction" not in prm or s.get("flowing") is None:
             continue
-        phi, rate = float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"])
+        at = (float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"]))
+        groups.setdefault(at, []).append(s)
+    for (phi, rate), cvs in groups.items():
         best = None
         for t, ss in pts.items():
             p = pool_values([value(x, "phi") for x in ss])[0]
@@ -107,28 +114,42 @@ def compare(d, cv, mu_s=None):
                 best = (t, p, ss)
         t, _, ss = best
         pext = float(ss[0]["parameters"]["ensemble.pressure"])
-        cells = [f"{float(prm['contact.friction']):g}", f"{t:g}", f"{phi:.5f}", f"{rate:.4g}"]
-        for key, scale in (("p", 1 / pext), ("mu1", 1), ("I", 1)):
-            a = pool_values([value(x, key) for x in ss])
-            b = value(s, key)
-            a = (a[0] * scale, a[1] * scale)
-            b = (b[0] * scale, b[1] * scale)
-            z = (b[0] - a[0]) / math.hypot(a[1], b[1]) if math.hypot(a[1], b[1]) > 0 else float("nan")
-            cells.append(f"{a[0]:.4f}({a[1]:.4f}) / {b[0]:.4f}({b[1]:.4f}) ({z:+.1f})")
-        cells.append("yes" if s.get("steady_state_found") and s.get("plateau_found") else "no")
-        print("| " + " | ".join(cells) + " |")
+        rows = [(c, [c]) for c in cvs] + ([(None, cvs)] if len(cvs) > 1 else [])
+        for one, group in rows:
+            cells = [f"{float(group[0]['parameters']['contact.friction']):g}", f"{t:g}", f"{phi:.5f}",
+                     f"{rate:.4g}"]
+            for key, scale in (("p", 1 / pext), ("mu1", 1), ("I", 1)):
+                a = pool_values([value(x, key) for x in ss])
+                b = pool_values([value(x, key) for x in group])
+                a = (a[0] * scale, a[1] * scale)
+                b = (b[0] * scale, b[1] * scale)
+                err = math.hypot(a[1], b[1])
+                z = (b[0] - a[0]) / err if err > 0 else float("nan")
+                cells.append(f"{a[0]:.4f}({a[1]:.4f}) / {b[0]:.4f}({b[1]:.4f}) ({z:+.1f})")
+            cert = ["yes" if x.get("steady_state_found") and x.get("plateau_found") else "no" for x in group]
+            cells.append("/".join(cert))
+            cells.append(str(one["parameters"].get("system.seed", "1")) if one is not None
+                         else f"{len(group)} pooled")
+            print("| " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
-    args, mu = sys.argv[1:], None
+    args, mu, seeds = sys.argv[1:], None, None
     if "--mu_s" in args:
         i = args.index("--mu_s")
         if i + 1 >= len(args):
             sys.exit("--mu_s needs a friction coefficient")
         mu = float(args[i + 1])
         del args[i:i + 2]
+    if "--seeds" in args:
+        i = args.index("--seeds")
+        seeds = args[i + 1].split(",") if i + 1 < len(args) else []
+        if not seeds or not all(x.strip().isdigit() for x in seeds):
+            sys.exit("--seeds needs a comma-separated list of whole numbers, e.g. 1,2,3")
+        seeds = [x.strip() for x in seeds]
+        del args[i:i + 2]
     if len(args) >= 3 and args[0] == "write":
-        write(args[1], [float(x) for x in args[2:]], mu)
+        write(args[1], [float(x) for x in args[2:]], mu, seeds)
     elif len(args) == 3 and args[0] == "compare":
         compare(args[1], args[2], mu)
     else:
