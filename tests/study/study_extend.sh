@@ -7,7 +7,7 @@
 # refused; a point classed runaway while it still accelerates from rest (less than 20 units of
 # strain in its window) continues, a runaway that has sheared further does not; run-point (the
 # SLURM and GNU parallel path) continues the same way, and a continuation interrupted by SIGTERM
-# resumes to the same bytes.
+# resumes to the same bytes, under run counted as a continuation in place.
 #   study_extend.sh GDEM_STUDY SOURCE_DIR GDEM_RUN GDEM_CALIBRATE
 source "$(dirname "$0")/common.sh"
 export GDEM_RUN=$(realpath "$3") GDEM_CALIBRATE=$4
@@ -110,6 +110,11 @@ rc=$?
 set -e
 [ $rc = 143 ] || { cat "$work/b1.out"; fail "the stopped run-point exit $rc, not 143"; }
 grep -q "continuing to 24000 steps" "$work/b1.out" || { cat "$work/b1.out"; fail "no continuation"; }
+cp -a "$work/b" "$work/c"
+"$study" run "$work/ext.ini" --out "$work/c" >/dev/null 2>"$work/c.err" || { cat "$work/c.err"; fail "run exit $?"; }
+grep -q "0 finished, 2 to run (1 to continue in place)" "$work/c.err" ||
+  { cat "$work/c.err"; fail "the interrupted continuation is not counted as one"; }
+same_as_ref "$work/c"
 "$study" run-point "$work/b" tau0.6 >"$work/b2.out" 2>&1 || { cat "$work/b2.out"; fail "resume exit $?"; }
 grep -q -- "--run.restart=points/tau0.6/run/state_checkpoint.txt --run.steps=24000" \
   "$work/b/points/tau0.6/gdem-run.log" || fail "the resume did not continue the checkpoint"
