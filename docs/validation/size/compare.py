@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
-"""System size: each point of an N = 10000 study beside the N = 2000 points of the same (mu_s,
+"""System size: each point of a larger-N study beside the N = 2000 points of the same (mu_s,
 tau/p) in docs/validation/paper_n2000 (docs/validation.md, "System size").
 
   python3 docs/validation/size/compare.py BIG_DIR SMALL_ROOT
 
 BIG_DIR: a study folder (points/NAME/run/summary.json) or a folder of summaries/NAME.json.
 SMALL_ROOT: the folder holding mu0/, mu0.1/, mu0.3/, each a study folder or one with summaries/.
-The seeds of the small system are pooled (pool_seeds.pool_values); z = (big - small) / combined
+The seeds of either system are pooled (pool_seeds.pool_values); z = (big - small) / combined
 error. Flowing points only.
 """
 import math
@@ -37,26 +37,27 @@ def main(big, small_root):
     head = ["mu_s", "tau/p", "N"] + [label for _, label, _ in KEYS] + ["certified"]
     print("| " + " | ".join(head) + " |")
     print("| --- " * len(head) + "|")
-    for _, s in sorted(summaries(big).items(), key=lambda kv: key(kv[1])):
-        if not s.get("flowing") or key(s) not in small:
+    bigs = {}
+    for s in summaries(big).values():
+        if s.get("flowing"):
+            bigs.setdefault(key(s), []).append(s)
+    for k in sorted(bigs):
+        if k not in small:
             continue
-        ss = small[key(s)]
-        n_big = s["parameters"]["system.particles"]
-        n_small = ss[0]["parameters"]["system.particles"]
-        rows = [[f"{key(s)[0]:g}", f"{key(s)[1]:g}", f"{n_small} ({len(ss)} seeds)"],
-                [f"{key(s)[0]:g}", f"{key(s)[1]:g}", f"{n_big}"]]
-        zs = []
-        for k, _, d in KEYS:
-            a = pool_values([value(x, k) for x in ss])
-            b = value(s, k)
+        ss, bs = small[k], bigs[k]
+        seeds = lambda xs: "" if len(xs) == 1 else f" ({len(xs)} seeds)"
+        rows = [[f"{k[0]:g}", f"{k[1]:g}", f"{ss[0]['parameters']['system.particles']}{seeds(ss)}"],
+                [f"{k[0]:g}", f"{k[1]:g}", f"{bs[0]['parameters']['system.particles']}{seeds(bs)}"]]
+        for q, _, d in KEYS:
+            a = pool_values([value(x, q) for x in ss])
+            b = pool_values([value(x, q) for x in bs])
             rows[0].append(f"{a[0]:.{d}f}({round(a[1] * 10 ** d)})")
             err = math.hypot(a[1], b[1])
             z = (b[0] - a[0]) / err if err > 0 else float("nan")
             rows[1].append(f"{b[0]:.{d}f}({round(b[1] * 10 ** d)}) z {z:+.1f}")
-            zs.append(z)
         cert = lambda x: "yes" if x.get("steady_state_found") and x.get("plateau_found") else "no"
         rows[0].append("/".join(cert(x) for x in ss))
-        rows[1].append(cert(s))
+        rows[1].append("/".join(cert(x) for x in bs))
         for r in rows:
             print("| " + " | ".join(r) + " |")
 
