@@ -2,7 +2,7 @@
 """The constant_volume study at the state points a constant_stress study reached, and the
 comparison of the two (docs/validation.md, "Ensemble equivalence").
 
-  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] [--mu_s M] [--seeds S,..] > cv.ini
+  python3 docs/validation/ensembles/from_stress.py write DIR TAU [TAU ...] [--mu_s M] [--seeds S,...]
   python3 docs/validation/ensembles/from_stress.py compare DIR CV_DIR [--mu_s M]
 
 write: for each tau/p, the seeds of DIR's points are pooled: phi and the imposed
@@ -126,8 +126,8 @@ def compare(d, cv, mu_s=None):
                 err = math.hypot(a[1], b[1])
                 z = (b[0] - a[0]) / err if err > 0 else float("nan")
                 cells.append(f"{a[0]:.4f}({a[1]:.4f}) / {b[0]:.4f}({b[1]:.4f}) ({z:+.1f})")
-            cert = ["yes" if x.get("steady_state_found") and x.get("plateau_found") else "no" for x in group]
-            cells.append("/".join(cert))
+            cells.append("/".join("yes" if x.get("steady_state_found") and x.get("plateau_found")
+                                  else "no" for x in group))
             cells.append(str(one["parameters"].get("system.seed", "1")) if one is not None
                          else f"{len(group)} pooled")
             print("| " + " | ".join(cells) + " |")
