@@ -61,6 +61,29 @@ def by_tau(d, mu_s=None):
     return out
 
 
+def certified(s):
+    return "yes" if s.get("steady_state_found") and s.get("plateau_found") else "no"
+
+
+def cv_groups(cv, mu_s=None):
+    """{(phi, dv_x/dy): [summary, ...]} of the constant_volume points of a folder (its seeds)."""
+    out = {}
+    for s in summaries(cv).values():
+        prm = s.get("parameters") or {}
+        if "ensemble.volume_fraction" not in prm or s.get("flowing") is None:
+            continue
+        if mu_s is not None and float(prm.get("contact.friction", "nan")) != mu_s:
+            continue
+        at = (float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"]))
+        out.setdefault(at, []).append(s)
+    return out
+
+
+def nearest_tau(pts, phi):
+    """(tau/p, summaries) of the constant_stress point of by_tau() whose pooled phi is nearest."""
+    return min(pts.items(), key=lambda kv: abs(pool_values([value(x, "phi") for x in kv[1]])[0] - phi))
+
+
 def write(d, taus, mu_s=None, seeds=None):
     pts = by_tau(d, mu_s)
     rows = []
@@ -99,20 +122,8 @@ def compare(d, cv, mu_s=None):
     print("| mu_s | tau/p | phi | dv_x/dy | p / p_ext CS / CV (z) | mu_1 CS / CV (z) | I CS / CV (z) "
           "| CV certified | CV seed |")
     print("| --- " * 9 + "|")
-    groups = {}
-    for n, s in summaries(cv).items():
-        prm = s.get("parameters") or {}
-        if "ensemble.volume_fraction" not in prm or s.get("flowing") is None:
-            continue
-        at = (float(prm["ensemble.volume_fraction"]), float(prm["ensemble.shear_rate"]))
-        groups.setdefault(at, []).append(s)
-    for (phi, rate), cvs in groups.items():
-        best = None
-        for t, ss in pts.items():
-            p = pool_values([value(x, "phi") for x in ss])[0]
-            if best is None or abs(p - phi) < abs(best[1] - phi):
-                best = (t, p, ss)
-        t, _, ss = best
+    for (phi, rate), cvs in cv_groups(cv).items():
+        t, ss = nearest_tau(pts, phi)
         pext = float(ss[0]["parameters"]["ensemble.pressure"])
         rows = [(c, [c]) for c in cvs] + ([(None, cvs)] if len(cvs) > 1 else [])
         for one, group in rows:
@@ -126,8 +137,7 @@ def compare(d, cv, mu_s=None):
                 err = math.hypot(a[1], b[1])
                 z = (b[0] - a[0]) / err if err > 0 else float("nan")
                 cells.append(f"{a[0]:.4f}({a[1]:.4f}) / {b[0]:.4f}({b[1]:.4f}) ({z:+.1f})")
-            cells.append("/".join("yes" if x.get("steady_state_found") and x.get("plateau_found")
-                                  else "no" for x in group))
+            cells.append("/".join(certified(x) for x in group))
             cells.append(str(one["parameters"].get("system.seed", "1")) if one is not None
                          else f"{len(group)} pooled")
             print("| " + " | ".join(cells) + " |")

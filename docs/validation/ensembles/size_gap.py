@@ -16,7 +16,7 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from pool_seeds import pool_values  # noqa: E402
-from from_stress import by_tau, summaries, value  # noqa: E402
+from from_stress import by_tau, cv_groups, nearest_tau, value  # noqa: E402
 
 COLOURS = {0.0: "tab:blue", 0.1: "tab:orange", 0.3: "tab:green"}
 
@@ -24,17 +24,11 @@ COLOURS = {0.0: "tab:blue", 0.1: "tab:orange", 0.3: "tab:green"}
 def gaps(cs, cv, mu_s, tau=None):
     """[(N, tau/p, [(p/p_ext, err), ...] per seed, (d mu_1, err) per seed)] of one pair of folders."""
     pts = by_tau(cs, mu_s)
-    groups = {}
-    for s in summaries(cv).values():
-        prm = s.get("parameters") or {}
-        if float(prm.get("contact.friction", "nan")) != mu_s or not s.get("flowing"):
-            continue
-        if "ensemble.volume_fraction" in prm:
-            groups.setdefault(float(prm["ensemble.volume_fraction"]), []).append(s)
     out = []
-    for phi, cvs in groups.items():
-        t, ss = min(pts.items(), key=lambda kv: abs(pool_values([value(x, "phi") for x in kv[1]])[0] - phi))
-        if tau is not None and t != tau:
+    for (phi, _), cvs in cv_groups(cv, mu_s).items():
+        cvs = [c for c in cvs if c.get("flowing")]
+        t, ss = nearest_tau(pts, phi)
+        if not cvs or tau is not None and t != tau:
             continue
         pext = float(ss[0]["parameters"]["ensemble.pressure"])
         mu_cs = pool_values([value(x, "mu1") for x in ss])
@@ -66,7 +60,8 @@ def main(args):
             sys.exit(f"{tr}: give CS_DIR,CV_DIR,MU_S[,TAU]")
         found = gaps(cs, cv, mu, tau)
         if not found:
-            sys.exit(f"{tr}: no flowing constant_volume point of mu_s = {mu:g} there")
+            sys.exit(f"{tr}: no flowing constant_volume point of mu_s = {mu:g}"
+                     + ("" if tau is None else f" at tau/p = {tau:g}") + " there")
         for n, t, p, dmu in found:
             c = COLOURS.get(mu, "k")
             shift = {0.0: 0.96, 0.1: 1.0, 0.3: 1.04}.get(mu, 1.0)

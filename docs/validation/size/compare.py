@@ -16,7 +16,7 @@ import sys
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "ensembles"))
 from pool_seeds import pool_values  # noqa: E402
-from from_stress import summaries, value  # noqa: E402
+from from_stress import certified, summaries, value  # noqa: E402
 
 KEYS = (("I", "I", 4), ("phi", "phi", 4), ("mu1", "mu_1", 4), ("Z", "Z", 3),
         ("N1_over_tau", "N1/tau", 3), ("N0_over_tau", "N0/tau", 3))
@@ -55,9 +55,8 @@ def main(big, small_root):
             err = math.hypot(a[1], b[1])
             z = (b[0] - a[0]) / err if err > 0 else float("nan")
             rows[1].append(f"{b[0]:.{d}f}({round(b[1] * 10 ** d)}) z {z:+.1f}")
-        cert = lambda x: "yes" if x.get("steady_state_found") and x.get("plateau_found") else "no"
-        rows[0].append("/".join(cert(x) for x in ss))
-        rows[1].append("/".join(cert(x) for x in bs))
+        rows[0].append("/".join(certified(x) for x in ss))
+        rows[1].append("/".join(certified(x) for x in bs))
         for r in rows:
             print("| " + " | ".join(r) + " |")
 
