@@ -78,7 +78,7 @@ refuse "an unknown section" "\[sweep\]: unknown section"
 
 # A section of study settings alone changes no point: the points, their order and their configs
 # stay; it may select by a key that another section sets (tau/p of mu_s = 0.1 here).
-printf '\n[study tau_over_p=0.3]\nmax_steps = 5000\n' | cat "$work/two.ini" - >"$work/two_cap.ini"
+printf '\n[study tau_over_p=0.3]\nmax_steps = 5000\n' | cat "$work/two.ini" - | sed 's/^steps = 1000$/&\nuntil_steady = true/' >"$work/two_cap.ini"
 "$study" emit parallel "$work/two_cap.ini" --out "$work/two_cap" >/dev/null || fail "emit exit $?"
 cmp "$work/two/points.txt" "$work/two_cap/points.txt" || fail "a settings section reordered the points"
 for n in $(cat "$work/want.txt"); do
@@ -89,12 +89,16 @@ printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\ntau_over_p
 refuse "a value no point has" "\[study tau_over_p=0.4\]: 0.4 is not one of the study's values of tau_over_p (0.5, 0.3)"
 printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\ntarget_strain = 5\n[study mu_s=0.1]\nmin_steps = 50000\nmax_steps = 20000\n' >"$work/bad.ini"
 refuse "min_steps above max_steps" "point mus0.1: min_steps = 50000 is above max_steps = 20000"
-printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmax_steps = 1.5e4\n' >"$work/bad.ini"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\nuntil_steady = true\n[study mu_s=0.1]\nmax_steps = 1.5e4\n' >"$work/bad.ini"
 emit_ok() { "$study" emit parallel "$work/bad.ini" --out "$work/bad" >/dev/null 2>"$work/bad.err" ||
   { cat "$work/bad.err"; fail "$1"; }; }
 emit_ok "max_steps = 1.5e4 (a whole number) refused"
 printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.1]\nmax_steps = 1500.5\n' >"$work/bad.ini"
 refuse "a fraction of a step" "\[study mu_s=0.1\] max_steps: '1500.5' is not a whole number of steps"
+printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\nsteps = 100\n[study mu_s=0.1]\nmax_steps = 1000\n' >"$work/bad.ini"
+refuse "max_steps that nothing uses" "\[study mu_s=0.1\] max_steps: used only with target_strain or until_steady = true"
+printf '[study]\nmu_s = 0.1\ntau_over_p = 0.5\nsteps = 100\nmax_steps = 1000\n' >"$work/bad.ini"
+refuse "the study's max_steps that nothing uses" "study.max_steps: used only with target_strain or until_steady = true"
 
 # A section's target_strain and max_steps apply to its points only: seed 2 asks for twice the
 # strain of seed 1; tau/p = 0.1 (expected to arrest) runs the max_steps of its friction.
