@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# gdem-study on examples/studies/smoke.ini: a second run does nothing; a run killed mid-way and
-# rerun finishes every point once, the resumed one from its checkpoint, and writes the same
-# study.csv byte for byte; a bad point fails alone; a changed config of a finished point is
-# refused and leaves the folder's study.ini as it was; the emitted SLURM and GNU parallel files
-# list the points; under `nice`, the points' sessions get gdem-study's niceness (Linux autogroup
-# scheduling).
+# gdem-study on examples/studies/smoke.ini: a second run does nothing; --only runs one point,
+# and the rest run later give the same study.csv; a run killed mid-way and rerun finishes every
+# point once, the resumed one from its checkpoint, and writes the same study.csv byte for byte;
+# a bad point fails alone; a changed config of a finished point is refused and leaves the
+# folder's study.ini as it was; the emitted SLURM and GNU parallel files list the points; under
+# `nice`, the points' sessions get gdem-study's niceness (Linux autogroup scheduling).
 #   study_cli.sh GDEM_STUDY GDEM_RUN GDEM_CALIBRATE SOURCE_DIR
 set -euo pipefail
 study=$1
@@ -30,6 +30,24 @@ logs=$(cat "$work"/a/points/*/gdem-run.log | md5sum)
 grep -q "3 finished, 0 to run" "$work/a2.err" || { cat "$work/a2.err"; fail "second run did not skip"; }
 [ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "second run started gdem-run"
 cmp "$work/ref.csv" "$work/a/study.csv" || fail "second run changed study.csv"
+
+# --only runs the named point alone, as the whole study would; the rest run later.
+"$study" run "$smoke" --out "$work/o" --only tau0.5 >/dev/null 2>"$work/o.err" ||
+  { cat "$work/o.err"; fail "--only run exit $?"; }
+grep -q "1 of 3 points in .*: 0 finished, 1 to run" "$work/o.err" || { cat "$work/o.err"; fail "--only did not select one point"; }
+[ -s "$work/o/points/tau0.5/run/summary.json" ] || fail "--only did not run tau0.5"
+[ ! -e "$work/o/points/tau0.4/run" ] && [ ! -e "$work/o/points/tau0.6/run" ] || fail "--only ran other points"
+[ "$(grep -c ',pending,' "$work/o/study.csv")" = 2 ] || fail "study.csv does not hold the 2 other points as pending"
+cmp <(grep '^tau0.5,' "$work/ref.csv") <(grep '^tau0.5,' "$work/o/study.csv") || fail "--only changed the point's row"
+set +e
+"$study" run "$smoke" --out "$work/o" --only tau0.5,tau7 >/dev/null 2>"$work/o2.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "^gdem-study: --only: tau7 is not a point of .*smoke.ini (its points: tau0.4, tau0.5, tau0.6)" "$work/o2.err" ||
+  { cat "$work/o2.err"; fail "an unknown --only name not refused (exit $rc)"; }
+"$study" run "$smoke" --out "$work/o" >/dev/null 2>"$work/o3.err" || fail "run after --only exit $?"
+grep -q "3 points in .*: 1 finished, 2 to run" "$work/o3.err" || { cat "$work/o3.err"; fail "the run after --only did not skip tau0.5"; }
+cmp "$work/ref.csv" "$work/o/study.csv" || fail "the study run in two parts differs from the whole run"
 
 # Killed while the second point runs (one point at a time), then resumed.
 "$study" run "$smoke" --out "$work/b" --jobs 1 >/dev/null 2>"$work/b.err" &
