@@ -1,15 +1,16 @@
 #!/usr/bin/env python3
-"""Puts the points of a later study (near_yield.ini) into a published friction folder: its rows
-replace the folder's rows of the same tau/p and seed in study.csv and table.txt, its summaries
+"""Puts the points of a later study (near_yield.ini) into a published folder: its rows replace
+the folder's rows of the same mu_s, tau/p and seed in study.csv and table.txt, its summaries
 replace theirs, every row's regime is derived again from its summary, and the calibration is
-refitted, all by gdem-study's own code (classify, table_text, calibrate: gdem-calibrate on the
-folder's flowing and arrested summaries).
+refitted when the folder has one, all by gdem-study's own code (classify, table_text, calibrate:
+gdem-calibrate on the folder's flowing and arrested summaries).
 
   python3 docs/validation/paper_n2000/merge.py NEW_DIR DEST_DIR MU_S
 
 NEW_DIR: a collected gdem-study folder (study.csv, points/*/run/summary.json); DEST_DIR: e.g.
-docs/validation/paper_n2000/mu0.3 (study.csv, table.txt, calibration.*, summaries/). Needs
-GDEM_CALIBRATE (or gdem-calibrate on PATH).
+docs/validation/paper_n2000/mu0.3 (study.csv, table.txt, calibration.*, summaries/) or
+docs/validation/size (no calibration). Needs GDEM_CALIBRATE (or gdem-calibrate on PATH) for a
+folder with a calibration.
 """
 import csv
 import importlib.machinery
@@ -34,7 +35,7 @@ def rows_of(csv_path):
 
 
 def key(r):
-    return f"{float(r['tau_over_p']):.2f}", r["seed"]
+    return f"{float(r['mu_s']):g}", f"{float(r['tau_over_p']):.2f}", r["seed"]
 
 
 def as_row(r):
@@ -79,6 +80,9 @@ def main(new_dir, dest, mu_s):
     full = [as_row(r) for r in rows]
     with open(os.path.join(dest, "table.txt"), "w") as f:
         f.write(gs.table_text(full) + "\n")
+    if not os.path.exists(os.path.join(dest, "calibration.json")):  # e.g. docs/validation/size
+        print("merge: " + ", ".join(replaced) + f" into {dest}")
+        return
     with tempfile.TemporaryDirectory() as tmp:  # the summaries laid out as a study folder
         for r in full:
             s = os.path.join(dest, "summaries", r["point"] + ".json")
