@@ -14,13 +14,13 @@ out=${1:-out/paper_n2000}
 jobs=${2:-2}
 study=${GDEM_STUDY:-$here/scripts/gdem-study}
 val=$here/docs/validation
-for s in mu0.3 mu0.1 mu0 near_yield long_flows long_flows_mu0; do
+for s in mu0.3 mu0.1 mu0 near_yield near_yield_mu0 long_flows long_flows_mu0; do
   # A failed point (exit 3) leaves the others in study.csv; any other failure stops here.
   "$study" run "$val/paper_n2000/$s.ini" --out "$out/$s" --jobs "$jobs" ||
     { rc=$?; [ $rc = 3 ] || exit $rc; }
 done
 pub=$out/published
-for s in mu0.3 mu0.1 mu0 near_yield long_flows long_flows_mu0; do
+for s in mu0.3 mu0.1 mu0 near_yield near_yield_mu0 long_flows long_flows_mu0; do
   d=$pub/$s
   rm -rf "$d"
   mkdir -p "$d/summaries"
@@ -35,6 +35,7 @@ for s in mu0.3 mu0.1 mu0 near_yield long_flows long_flows_mu0; do
 done
 python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.3" 0.3
 python3 "$val/paper_n2000/merge.py" "$out/near_yield" "$pub/mu0.1" 0.1
+python3 "$val/paper_n2000/merge.py" "$out/near_yield_mu0" "$pub/mu0" 0
 python3 "$val/arrest/time_to_arrest.py" "$out/near_yield" --md "$pub/near_yield/arrest.md" \
   --csv "$pub/near_yield/arrest.csv" --png "$pub/near_yield/arrest.png"
 for s in long_flows long_flows_mu0; do
