@@ -32,7 +32,8 @@ sample_every = 50
 checkpoint_every = 1000
 preparation_max_steps = 20000
 INI
-sed -e 's/^steps = 6000/steps = 24000/' -e '/until_steady/d' "$work/ext.ini" >"$work/ref.ini"
+nocap=(-e '/until_steady/d' -e '/^max_steps = /d' -e '/^\[study tau_over_p=0.6\]/d')  # no max_steps without it
+sed -e 's/^steps = 6000/steps = 24000/' "${nocap[@]}" "$work/ext.ini" >"$work/ref.ini"
 "$study" run "$work/ref.ini" --out "$work/ref" --jobs 2 >/dev/null 2>"$work/ref.err" ||
   { cat "$work/ref.err"; fail "reference run exit $?"; }
 
@@ -68,7 +69,7 @@ grep -q "2 finished, 0 to run" "$work/a3.err" || { cat "$work/a3.err"; fail "reo
 [ "$(cat "$work"/a/points/*/gdem-run.log | md5sum)" = "$logs" ] || fail "reordered keys started gdem-run"
 
 # A study that now asks for more steps continues its finished points in place; fewer is refused.
-sed -e '/until_steady/d' "$work/ext.ini" >"$work/short.ini"
+sed "${nocap[@]}" "$work/ext.ini" >"$work/short.ini"
 "$study" run "$work/short.ini" --out "$work/m" --jobs 2 >/dev/null 2>"$work/m1.err" ||
   { cat "$work/m1.err"; fail "short run exit $?"; }
 sed -e 's/^steps = 6000/steps = 24000/' "$work/short.ini" >"$work/long.ini"
