@@ -6,12 +6,12 @@
 //    "steady": {"phi": {"mean": .., "stderr": ..}, "I": {...}, "mu1": {...}, "mu2": {...},
 //               "mu3": {...}, ...},
 //    "flowing": true|false}
-// Runs are grouped by mu_s (runs that differ only in system.seed are realisations of one state
-// point and are combined first); arrested runs (flowing = false) are listed but not fitted. Each
-// law is fitted by weighted least squares with the runs' standard errors as sigma
-// (gdem/fit/power_law.hpp); if any run of a group lacks a positive error, that law is fitted
-// unweighted (errors then come from the scatter alone). --i-errors adds the errors of I by
-// effective variance. Only A1..A4 are tabulated in the paper; they are strongly correlated with
+// Runs are grouped by mu_s (runs that differ only in system.seed, or in how long and how they ran,
+// are realisations of one state point and are combined first); arrested runs (flowing = false) are
+// listed but not fitted. Each law is fitted by weighted least squares with the runs' standard
+// errors as sigma (gdem/fit/power_law.hpp); if any run of a group lacks a positive error, that law
+// is fitted unweighted (errors then come from the scatter alone). --i-errors adds the errors of I
+// by effective variance. Only A1..A4 are tabulated in the paper; they are strongly correlated with
 // mu_i^0 and alpha_i, so read the comparison together with the fitted offsets and exponents.
 #include <gdem/fit/power_law.hpp>
 #include <gdem/stats/blocking.hpp>
@@ -22,6 +22,7 @@
 #include <boost/property_tree/json_parser.hpp>
 #include <boost/property_tree/ptree.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -62,6 +63,15 @@ std::optional<estimate> read_estimate(const pt::ptree& steady, const std::string
   return e;
 }
 
+/// Keys that choose a realisation or control the run, not the state point: seeds of one point
+/// continued in place to different lengths are still realisations of it.
+bool run_control(const std::string& key) {
+  static const std::array<const char*, 8> keys = {
+      "system.seed", "run.output",    "run.steps",    "run.checkpoint_every",
+      "run.restart", "run.overwrite", "run.progress", "run.threads"};
+  return std::find(keys.begin(), keys.end(), key) != keys.end();
+}
+
 std::optional<run_summary> read_summary(const std::string& file, const std::string& friction_key) {
   pt::ptree root;
   try {
@@ -88,7 +98,7 @@ std::optional<run_summary> read_summary(const std::string& file, const std::stri
   }
   r.mu_s = *mu_s;
   for (const auto& [key, value] : *params)
-    if (key != "system.seed" && key != "run.output")
+    if (!run_control(key))
       r.point += key + "=" + value.data() + ";";
   r.flowing = root.get<bool>("flowing", false);
   const auto steady = root.get_child_optional("steady");

@@ -103,7 +103,9 @@ def main():
                 "phi": drift(phi[w], 0.01 if kind == "noisy" else 1.4e-4),
                 "shear_rate": drift([RATE_PER_I * v for v in inertial[w]],
                                     RATE_PER_I * 0.003 * i0)}
-        summary = {"parameters": params, "steady_state_found": kind == "steady",
+        ran = {"run.checkpoint_every": str(4000 * int(seed)),  # seeds continued in place differ here
+               "run.restart": f"points/{name}/run/state_final.txt" if seed != "1" else ""}
+        summary = {"parameters": dict(params, **ran), "steady_state_found": kind == "steady",
                    "steady_state_watched": ["phi", "shear_rate"], "steady_start_step": START,
                    "samples": ROWS - START // EVERY + 1, "plateau_found": False,
                    "flowing": flowing, "strain_in_window": 2.0 if flowing else 0.0,
