@@ -46,6 +46,19 @@ def as_row(r):
     return x
 
 
+def refit(dest, full):
+    """dest's calibration again, from its summaries laid out as a study folder."""
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in full:
+            s = os.path.join(dest, "summaries", r["point"] + ".json")
+            if os.path.exists(s):
+                os.makedirs(os.path.join(tmp, "points", r["point"], "run"))
+                shutil.copyfile(s, os.path.join(tmp, "points", r["point"], "run", "summary.json"))
+        print(gs.calibrate(tmp, full))
+        for f in ("calibration.csv", "calibration.json"):
+            shutil.copyfile(os.path.join(tmp, f), os.path.join(dest, f))
+
+
 def main(new_dir, dest, mu_s):
     new = [r for r in rows_of(os.path.join(new_dir, "study.csv"))
            if r["status"] == "completed" and float(r["mu_s"]) == float(mu_s)]
@@ -80,18 +93,8 @@ def main(new_dir, dest, mu_s):
     full = [as_row(r) for r in rows]
     with open(os.path.join(dest, "table.txt"), "w") as f:
         f.write(gs.table_text(full) + "\n")
-    if not os.path.exists(os.path.join(dest, "calibration.json")):  # e.g. docs/validation/size
-        print("merge: " + ", ".join(replaced) + f" into {dest}")
-        return
-    with tempfile.TemporaryDirectory() as tmp:  # the summaries laid out as a study folder
-        for r in full:
-            s = os.path.join(dest, "summaries", r["point"] + ".json")
-            if os.path.exists(s):
-                os.makedirs(os.path.join(tmp, "points", r["point"], "run"))
-                shutil.copyfile(s, os.path.join(tmp, "points", r["point"], "run", "summary.json"))
-        print(gs.calibrate(tmp, full))
-        for f in ("calibration.csv", "calibration.json"):
-            shutil.copyfile(os.path.join(tmp, f), os.path.join(dest, f))
+    if os.path.exists(os.path.join(dest, "calibration.json")):  # docs/validation/size has none
+        refit(dest, full)
     print("merge: " + ", ".join(replaced) + f" into {dest}")
 
 
