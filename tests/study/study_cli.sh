@@ -45,6 +45,12 @@ rc=$?
 set -e
 [ $rc = 1 ] && grep -q "^gdem-study: --only: tau7 is not a point of .*smoke.ini (its points: tau0.4, tau0.5, tau0.6)" "$work/o2.err" ||
   { cat "$work/o2.err"; fail "an unknown --only name not refused (exit $rc)"; }
+set +e
+"$study" run "$smoke" --out "$work/o" --only ' , ' >/dev/null 2>"$work/o4.err"
+rc=$?
+set -e
+[ $rc = 1 ] && grep -q "^gdem-study: --only: no point named (the points of .*smoke.ini: tau0.4, tau0.5, tau0.6)" "$work/o4.err" ||
+  { cat "$work/o4.err"; fail "an empty --only list not refused (exit $rc)"; }
 "$study" run "$smoke" --out "$work/o" >/dev/null 2>"$work/o3.err" || fail "run after --only exit $?"
 grep -q "3 points in .*: 1 finished, 2 to run" "$work/o3.err" || { cat "$work/o3.err"; fail "the run after --only did not skip tau0.5"; }
 cmp "$work/ref.csv" "$work/o/study.csv" || fail "the study run in two parts differs from the whole run"
