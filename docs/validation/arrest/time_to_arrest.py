@@ -156,8 +156,12 @@ def figure(pts, path, since):
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
-    fig, axs = plt.subplots(2, 2, figsize=(11, 8.5))
-    ax = [axs[0, 0], axs[0, 1], axs[1, 0], axs[1, 1]]
+    if len({p["tau_over_p"] for p in pts}) == 1:  # one tau/p: the traces alone, t_a written on
+        fig, a0 = plt.subplots(figsize=(7.5, 5.5))
+        ax = [a0]
+    else:
+        fig, axs = plt.subplots(2, 2, figsize=(11, 8.5))
+        ax = [axs[0, 0], axs[0, 1], axs[1, 0], axs[1, 1]]
     colours = {0.3: "C0", 0.0: "C3", 0.1: "C2"}
     mus = sorted({p["mu_s"] for p in pts}, reverse=True)
     # (a) the strain traces, a colour per tau/p, a line style per mu_s
@@ -173,14 +177,30 @@ def figure(pts, path, since):
                        if p["seed"] == min(q["seed"] for q in mine) else None)
             if p["state"] == "arrested":
                 ax[0].plot(p["t_a"], p["strain_a"], "kv", ms=5)
+                if len(ax) == 1:
+                    ax[0].annotate(f"seed {p['seed']}: t_a = {p['t_a']:.4g} sqrt(m/kn) (I_c = 1e-4: "
+                                   f"{p['t_a2']:.4g}), g = {p['strain_a']:.3g}", (p["t_a"], p["strain_a"]),
+                                   xytext=(-12, -28), textcoords="offset points", ha="right", fontsize=8)
     ax[0].set_xscale("log")
     ax[0].set_yscale("log")
     ax[0].set_xlim(left=10)
     ax[0].set_xlabel(f"time since {since} [sqrt(m/kn)]")
     ax[0].set_ylabel("current-frame shear strain g")
-    ax[0].set_title("(a) strain against time (v: time to arrest)")
+    ax[0].set_title(("(a) " if len(ax) > 1 else "") + "strain against time (v: time to arrest)")
     ax[0].legend(fontsize=7, loc="upper left")
-    # (b)-(d) per tau/p: the seeds (small) and their mean ± half their difference
+    ax[0].grid(alpha=0.3)
+    n = sorted({p["N"] for p in pts})
+    fig.suptitle(f"constant_stress, N = {', '.join(map(str, n))}, p a/kn = 1e-4, seeds "
+                 f"{', '.join(map(str, sorted({p['seed'] for p in pts})))}; "
+                 f"I_W: window W = {W:g} sqrt(m/kn)", fontsize=10)
+    if len(ax) > 1:
+        panels(ax, pts, mus, colours, Line2D)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
+def panels(ax, pts, mus, colours, Line2D):
+    """(b)-(d) per tau/p: the seeds (small) and their mean ± half their difference."""
     for mu in mus:
         c = colours.get(mu, "k")
         mine = [p for p in pts if p["mu_s"] == mu]
@@ -236,13 +256,6 @@ def figure(pts, path, since):
         h, l = a.get_legend_handles_labels()
         a.legend(h + [Line2D([], [], color="grey", ls="--", lw=1)], l + ["paper's mu_1^0"],
                  fontsize=7, loc="upper right" if a is ax[1] else "upper left")
-    ax[0].grid(alpha=0.3)
-    n = sorted({p["N"] for p in pts})
-    fig.suptitle(f"constant_stress, N = {', '.join(map(str, n))}, p a/kn = 1e-4, seeds "
-                 f"{', '.join(map(str, sorted({p['seed'] for p in pts})))}; "
-                 f"I_W: window W = {W:g} sqrt(m/kn)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
 
 
 def load(dirs):
