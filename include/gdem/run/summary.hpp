@@ -155,6 +155,28 @@ mat3<double> mean_of(It first, It last, F get) {
   return mat3<double>(m / double(std::max<std::size_t>(n, 1)));
 }
 
+/// Each sample interval's log(F_{i+1} F_i^-1) over w, computed once for the window and its blocks.
+inline std::vector<mat3<double>> interval_logs(const std::vector<thermo_sample>& w) {
+  std::vector<mat3<double>> logs;
+  logs.reserve(w.size());
+  for (std::size_t i = 0; i + 1 < w.size(); ++i)
+    logs.emplace_back(mat3<double>(w[i + 1].f * w[i].f.inverse()).log());
+  return logs;
+}
+
+/// window_velocity_gradient of the samples [i0, i1) of w, from w's interval_logs.
+inline mat3<double> velocity_gradient_of(const std::vector<thermo_sample>& w,
+                                         const std::vector<mat3<double>>& logs, std::size_t i0,
+                                         std::size_t i1) {
+  mat3<double> sum = mat3<double>::Zero();
+  if (i1 < i0 + 2)
+    return sum;
+  for (std::size_t i = i0; i + 1 != i1; ++i)
+    sum += logs[i];
+  const double dt = w[i1 - 1].time - w[i0].time;
+  return dt > 0 ? mat3<double>(sum / dt) : mat3<double>::Zero();
+}
+
 /// The `nb` contiguous sub-blocks of the window that compute_rheology accepts: the rheology of
 /// each and theta_c [degrees] of its mean fabric against its D.
 struct sub_block_stats {
@@ -162,15 +184,17 @@ struct sub_block_stats {
   std::vector<double> theta_c;
 };
 
-inline sub_block_stats sub_block_rheology(const std::vector<thermo_sample>& w, std::size_t nb,
+inline sub_block_stats sub_block_rheology(const std::vector<thermo_sample>& w,
+                                          const std::vector<mat3<double>>& logs, std::size_t nb,
                                           const rheology_options<double>& ro) {
   sub_block_stats blocks;
   for (std::size_t b = 0; b < nb; ++b) {
-    const auto a0 = w.begin() + static_cast<long>(b * w.size() / nb);
-    const auto a1 = w.begin() + static_cast<long>((b + 1) * w.size() / nb);
+    const std::size_t i0 = b * w.size() / nb, i1 = (b + 1) * w.size() / nb;
+    const auto a0 = w.begin() + static_cast<long>(i0);
+    const auto a1 = w.begin() + static_cast<long>(i1);
     const mat3<double> sb = mean_of(a0, a1, [](const thermo_sample& s) { return s.sigma; });
     const mat3<double> fb = mean_of(a0, a1, [](const thermo_sample& s) { return s.fabric; });
-    const mat3<double> lb = window_velocity_gradient(a0, a1);
+    const mat3<double> lb = velocity_gradient_of(w, logs, i0, i1);
     try {
       const rheology<double> rb = compute_rheology(sb, lb, ro);
       const double theta = to_degrees(misalignment_angle<double>(fb, rb.strain_rate));
@@ -266,7 +290,8 @@ inline io::json summarise(const std::vector<thermo_sample>& all, const io::json&
   const auto fabric_of = [](const thermo_sample& s) { return s.fabric; };
   const mat3<double> sig = detail::mean_of(w.begin(), w.end(), sigma_of);
   const mat3<double> fab = detail::mean_of(w.begin(), w.end(), fabric_of);
-  const mat3<double> l = window_velocity_gradient(w.begin(), w.end());
+  const auto logs = detail::interval_logs(w);
+  const mat3<double> l = detail::velocity_gradient_of(w, logs, 0, w.size());
   const double strain = std::abs(w.back().f(0, 1) - w.front().f(0, 1));
   const auto r = compute_rheology(sig, l, ro);
   const bool flowing = r.flowing && strain > o.min_strain;
@@ -274,7 +299,7 @@ inline io::json summarise(const std::vector<thermo_sample>& all, const io::json&
   out["strain_in_window"] = strain;
   out["plateau_found"] = plateau;
   const std::size_t nb = w.size() >= 2 * o.sub_blocks ? o.sub_blocks : 0;
-  const auto blocks = detail::sub_block_rheology(w, nb, ro);
+  const auto blocks = detail::sub_block_rheology(w, logs, nb, ro);
   detail::put_ratios(out, r, flowing, blocks.rheo);
   // theta_c [degrees] from the mean fabric against the window's D, its error from the sub-blocks'.
   const double theta = flowing ? to_degrees(misalignment_angle<double>(fab, r.strain_rate)) : nan;
