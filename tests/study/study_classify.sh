@@ -20,10 +20,8 @@ python3 "$src/tests/study/fixture_points.py" "$d" \
 # A stand-in gdem-calibrate that records the summaries it is given.
 printf '#!/bin/sh\necho "$@" >>%s\n' "$work/calls" >"$work/cal"
 chmod +x "$work/cal"
-set +e
-GDEM_CALIBRATE=$work/cal "$study" collect "$d" >"$work/out.txt" 2>"$work/err.txt"
-rc=$?
-set -e
+rc=0
+GDEM_CALIBRATE=$work/cal "$study" collect "$d" >"$work/out.txt" 2>"$work/err.txt" || rc=$?
 [ $rc = 3 ] || { cat "$work/err.txt"; fail "collect exit $rc, expected 3 (a failed point)"; }
 python3 - "$d/study.csv" <<'PY' || fail "study.csv regimes"
 import csv, sys

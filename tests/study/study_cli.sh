@@ -39,16 +39,12 @@ grep -q "1 of 3 points in .*: 0 finished, 1 to run" "$work/o.err" || { cat "$wor
 [ ! -e "$work/o/points/tau0.4/run" ] && [ ! -e "$work/o/points/tau0.6/run" ] || fail "--only ran other points"
 [ "$(grep -c ',pending,' "$work/o/study.csv")" = 2 ] || fail "study.csv does not hold the 2 other points as pending"
 cmp <(grep '^tau0.5,' "$work/ref.csv") <(grep '^tau0.5,' "$work/o/study.csv") || fail "--only changed the point's row"
-set +e
-"$study" run "$smoke" --out "$work/o" --only tau0.5,tau7 >/dev/null 2>"$work/o2.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$smoke" --out "$work/o" --only tau0.5,tau7 >/dev/null 2>"$work/o2.err" || rc=$?
 [ $rc = 1 ] && grep -q "^gdem-study: --only: tau7 is not a point of .*smoke.ini (its points: tau0.4, tau0.5, tau0.6)" "$work/o2.err" ||
   { cat "$work/o2.err"; fail "an unknown --only name not refused (exit $rc)"; }
-set +e
-"$study" run "$smoke" --out "$work/o" --only ' , ' >/dev/null 2>"$work/o4.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$smoke" --out "$work/o" --only ' , ' >/dev/null 2>"$work/o4.err" || rc=$?
 [ $rc = 1 ] && grep -q "^gdem-study: --only: no point named (the points of .*smoke.ini: tau0.4, tau0.5, tau0.6)" "$work/o4.err" ||
   { cat "$work/o4.err"; fail "an empty --only list not refused (exit $rc)"; }
 "$study" run "$smoke" --out "$work/o" >/dev/null 2>"$work/o3.err" || fail "run after --only exit $?"
@@ -66,10 +62,8 @@ done
 child=$(pgrep -P $pid gdem-run || true)
 [ -n "$child" ] || fail "no gdem-run child of gdem-study"
 kill -TERM $pid
-set +e
-wait $pid
-rc=$?
-set -e
+rc=0
+wait $pid || rc=$?
 [ $rc = 143 ] || { cat "$work/b.err"; fail "SIGTERM: exit $rc, expected 143"; }
 grep -q "interrupted; rerun" "$work/b.err" || fail "no resume hint after SIGTERM"
 ! kill -0 $child 2>/dev/null || fail "gdem-run still running after gdem-study exited"
@@ -89,28 +83,22 @@ awk -F, 'NR > 2 && ($1 < last || ($1 == last && $3 == phase)) { bad = 1 }
 
 # One bad point: the others finish, the error is reported, study.csv holds them all.
 sed -e 's/^tau_over_p = .*/tau_over_p = 0.4, 9, 0.6/' -e 's/^name = .*/name = bad/' "$smoke" >"$work/bad.ini"
-set +e
-"$study" run "$work/bad.ini" --out "$work/c" --jobs 2 >"$work/c.out" 2>"$work/c.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/bad.ini" --out "$work/c" --jobs 2 >"$work/c.out" 2>"$work/c.err" || rc=$?
 [ $rc = 3 ] || { cat "$work/c.err"; fail "bad point: exit $rc, expected 3"; }
 grep -q "point tau9 failed: .*ensemble.shear_stress_ratio" "$work/c.err" || { cat "$work/c.err"; fail "bad point error not reported"; }
 [ "$(grep -c ',completed,' "$work/c/study.csv")" = 2 ] || fail "study.csv does not hold the 2 good points"
 grep -q '^tau9,failed,.*shear_stress_ratio' "$work/c/study.csv" || fail "study.csv does not record the failure"
 grep -q "tau9 .*failed" "$work/c.out" || fail "the table does not list the failed point"
-set +e
-"$study" run "$work/bad.ini" --out "$work/c" --jobs 2 >/dev/null 2>"$work/c2.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/bad.ini" --out "$work/c" --jobs 2 >/dev/null 2>"$work/c2.err" || rc=$?
 [ $rc = 3 ] && grep -q "2 finished, 0 to run" "$work/c2.err" || fail "a failed point was rerun without --rerun-failed"
 
 # A changed config of a finished point is refused, then accepted with --reconfigure.
 sed -e 's/^steps = .*/steps = 2000/' "$smoke" >"$work/changed.ini"
 cp "$work/a/study.ini" "$work/study_before.ini"
-set +e
-"$study" run "$work/changed.ini" --out "$work/a" >/dev/null 2>"$work/d.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/changed.ini" --out "$work/a" >/dev/null 2>"$work/d.err" || rc=$?
 [ $rc = 1 ] && grep -q "finished with another config.*--reconfigure" "$work/d.err" ||
   { cat "$work/d.err"; fail "changed config not refused (exit $rc)"; }
 cmp "$work/ref.csv" "$work/a/study.csv" || fail "the refused run changed study.csv"
@@ -118,23 +106,17 @@ cmp "$work/study_before.ini" "$work/a/study.ini" || fail "the refused run replac
 
 # Bad study files name the key.
 printf '[study]\ntau_over_p = range(0.5, 0.4, 0.1)\n' >"$work/e.ini"
-set +e
-"$study" run "$work/e.ini" --out "$work/e" 2>"$work/e.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/e.ini" --out "$work/e" 2>"$work/e.err" || rc=$?
 [ $rc = 1 ] && grep -q "study.tau_over_p" "$work/e.err" || fail "bad range not refused with its key"
 printf '[study]\ntau_over_p = range(0.4, 0.6)\n' >"$work/e2.ini"
-set +e
-"$study" run "$work/e2.ini" --out "$work/e" 2>"$work/e2.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/e2.ini" --out "$work/e" 2>"$work/e2.err" || rc=$?
 [ $rc = 1 ] && grep -q "study.tau_over_p: .*range(start, stop, step), stop included" "$work/e2.err" ||
   { cat "$work/e2.err"; fail "a two-number range not refused with the form it needs"; }
 printf '[study]\nfoo = 1\n' >"$work/f.ini"
-set +e
-"$study" run "$work/f.ini" --out "$work/f" 2>"$work/f.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/f.ini" --out "$work/f" 2>"$work/f.err" || rc=$?
 [ $rc = 1 ] && grep -q "study.foo: unknown key" "$work/f.err" || fail "unknown key not refused"
 
 # emit: a GNU parallel line and a SLURM array task per point, the same point configs.

@@ -81,10 +81,8 @@ grep -q -- "--run.restart=points/tau0.6/run/state_final.txt --run.steps=24000" \
   "$work/m/points/tau0.6/gdem-run.log" || fail "the longer study did not continue tau0.6 in place"
 same_as_ref "$work/m"
 sed -e 's/^steps = 6000/steps = 12000/' "$work/short.ini" >"$work/fewer.ini"
-set +e
-"$study" run "$work/fewer.ini" --out "$work/m" >/dev/null 2>"$work/m3.err"
-rc=$?
-set -e
+rc=0
+"$study" run "$work/fewer.ini" --out "$work/m" >/dev/null 2>"$work/m3.err" || rc=$?
 [ $rc = 1 ] && grep -q "finished with another config" "$work/m3.err" ||
   { cat "$work/m3.err"; fail "fewer steps than run were not refused (exit $rc)"; }
 
@@ -105,10 +103,8 @@ wait \$pid
 SH
 chmod +x "$work/stop.sh"
 "$study" emit parallel "$work/ext.ini" --out "$work/b" >/dev/null || fail "emit exit $?"
-set +e
-GDEM_RUN=$work/stop.sh "$study" run-point "$work/b" tau0.6 >"$work/b1.out" 2>&1
-rc=$?
-set -e
+rc=0
+GDEM_RUN=$work/stop.sh "$study" run-point "$work/b" tau0.6 >"$work/b1.out" 2>&1 || rc=$?
 [ $rc = 143 ] || { cat "$work/b1.out"; fail "the stopped run-point exit $rc, not 143"; }
 grep -q "continuing to 24000 steps" "$work/b1.out" || { cat "$work/b1.out"; fail "no continuation"; }
 cp -a "$work/b" "$work/c"

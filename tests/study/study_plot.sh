@@ -44,9 +44,7 @@ cmp "$work/figures/caption.txt" "$work/both/figures/caption.txt" ||
   fail "two folders plotted together differ from the folder holding both"
 [ -s "$work/both/figures/fabric.png" ] && [ ! -e "$work/h1/figures" ] || fail "--out not honoured"
 mkdir "$work/empty"
-set +e
-"$study" plot "$work/empty" 2>"$work/err.txt"
-rc=$?
-set -e
+rc=0
+"$study" plot "$work/empty" 2>"$work/err.txt" || rc=$?
 [ $rc = 1 ] && grep -q "study.csv: missing" "$work/err.txt" || fail "a folder without study.csv: exit $rc"
 echo "study_plot: all checks passed"

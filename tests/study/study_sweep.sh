@@ -51,10 +51,8 @@ done
 
 # Bad sections name themselves.
 refuse() {  # refuse WHAT PATTERN: the study file $work/bad.ini exits 1 with PATTERN on stderr
-  set +e
-  "$study" emit parallel "$work/bad.ini" --out "$work/bad" >/dev/null 2>"$work/bad.err"
-  local rc=$?
-  set -e
+  local rc=0
+  "$study" emit parallel "$work/bad.ini" --out "$work/bad" >/dev/null 2>"$work/bad.err" || rc=$?
   [ $rc = 1 ] && grep -q -- "$2" "$work/bad.err" || { cat "$work/bad.err"; fail "$1: exit $rc"; }
 }
 printf '[study]\nmu_s = 0.1, 0.3\ntau_over_p = 0.5\n[study mu_s=0.2]\ntau_over_p = 0.4\n' >"$work/bad.ini"
