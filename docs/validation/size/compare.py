@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""System size: each point of a larger-N study beside the N = 2000 points of the same (mu_s,
-tau/p) in docs/validation/paper_n2000 (docs/validation.md, "System size").
+"""System size: each point of a larger-N study (or of another variant: a kt/kn other than 1 is
+named) beside the N = 2000 points of the same (mu_s, tau/p) in docs/validation/paper_n2000
+(docs/validation.md, "System size").
 
   python3 docs/validation/size/compare.py BIG_DIR SMALL_ROOT
 
@@ -27,6 +28,14 @@ def key(s):
     return float(prm["contact.friction"]), float(prm["ensemble.shear_stress_ratio"])
 
 
+def label(xs):
+    """N, the number of seeds pooled and a kt/kn other than 1."""
+    prm = xs[0]["parameters"]
+    kt = float(prm.get("contact.kt_over_kn", 1))
+    return (f"{prm['system.particles']}" + ("" if len(xs) == 1 else f" ({len(xs)} seeds)")
+            + ("" if kt == 1 else f", kt/kn = {kt:.4g}"))
+
+
 def main(big, small_root):
     small = {}
     for d in sorted(os.listdir(small_root)):
@@ -45,9 +54,7 @@ def main(big, small_root):
         if k not in small:
             continue
         ss, bs = small[k], bigs[k]
-        seeds = lambda xs: "" if len(xs) == 1 else f" ({len(xs)} seeds)"
-        rows = [[f"{k[0]:g}", f"{k[1]:g}", f"{ss[0]['parameters']['system.particles']}{seeds(ss)}"],
-                [f"{k[0]:g}", f"{k[1]:g}", f"{bs[0]['parameters']['system.particles']}{seeds(bs)}"]]
+        rows = [[f"{k[0]:g}", f"{k[1]:g}", label(ss)], [f"{k[0]:g}", f"{k[1]:g}", label(bs)]]
         for q, _, d in KEYS:
             a = pool_values([value(x, q) for x in ss])
             b = pool_values([value(x, q) for x in bs])
