@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
-"""System size: each point of a larger-N study (or of another variant: a kt/kn other than 1 is
-named) beside the N = 2000 points of the same (mu_s, tau/p) in docs/validation/paper_n2000
-(docs/validation.md, "System size").
+"""System size: each point of a larger-N study (or of another variant, whose tangential parameters
+are named where they are not the paper's) beside the N = 2000 points of the same (mu_s, tau/p) in
+docs/validation/paper_n2000 (docs/validation.md, "System size").
 
   python3 docs/validation/size/compare.py BIG_DIR SMALL_ROOT
 
@@ -28,12 +28,16 @@ def key(s):
     return float(prm["contact.friction"]), float(prm["ensemble.shear_stress_ratio"])
 
 
+# Tangential contact parameters named in a row when they differ from the paper's.
+TANGENTIAL = (("contact.kt_over_kn", "kt/kn", 1.0), ("contact.gamma_t_over_gamma_n", "gamma_t/gamma_n", 0.5))
+
+
 def label(xs):
-    """N, the number of seeds pooled and a kt/kn other than 1."""
+    """N, the number of seeds pooled and the tangential parameters that are not the paper's."""
     prm = xs[0]["parameters"]
-    kt = float(prm.get("contact.kt_over_kn", 1))
-    return (f"{prm['system.particles']}" + ("" if len(xs) == 1 else f" ({len(xs)} seeds)")
-            + ("" if kt == 1 else f", kt/kn = {kt:.4g}"))
+    other = [f", {name} = {float(prm[k]):.4g}" for k, name, paper in TANGENTIAL
+             if k in prm and float(prm[k]) != paper]
+    return f"{prm['system.particles']}" + ("" if len(xs) == 1 else f" ({len(xs)} seeds)") + "".join(other)
 
 
 def main(big, small_root):
