@@ -26,7 +26,7 @@ for s in mu0.3 mu0.1 mu0 near_yield near_yield_mu0 long_flows long_flows_mu0 tan
   rm -rf "$d"
   mkdir -p "$d/summaries"
   files="study.csv table.txt"
-  [[ $s == mu* ]] && files+=" calibration.csv calibration.json"  # one tau/p: no calibration
+  [[ $s == mu* ]] && files+=" calibration.csv calibration.json"  # the friction studies alone
   for f in $files; do
     [ ! -f "$out/$s/$f" ] || cp "$out/$s/$f" "$d/"
   done

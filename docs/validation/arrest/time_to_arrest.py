@@ -27,7 +27,8 @@ From the production rows (phase = 1) of each point's thermo.csv:
 Per tau/p (and mu_s): the mean over the seeds +- half their difference (the standard error of
 the mean of two). Writes a markdown table (--md, also printed), a CSV of the points (--csv) and
 a figure (--png): time to arrest, strain, and the flowing points' I against tau/p, with the
-paper's mu_1^0 marked (0.33 at mu_s = 0.3, 0.09 at mu_s = 0; docs/theory.md §7).
+paper's mu_1^0 marked (0.33 at mu_s = 0.3, 0.09 at mu_s = 0; docs/theory.md §7); with a single
+tau/p, the strain traces alone with each t_a written on.
 """
 import argparse
 import configparser
@@ -178,8 +179,9 @@ def figure(pts, path, since):
             if p["state"] == "arrested":
                 ax[0].plot(p["t_a"], p["strain_a"], "kv", ms=5)
                 if len(ax) == 1:
-                    ax[0].annotate(f"seed {p['seed']}: t_a = {p['t_a']:.4g} sqrt(m/kn) (I_c = 1e-4: "
-                                   f"{p['t_a2']:.4g}), g = {p['strain_a']:.3g}", (p["t_a"], p["strain_a"]),
+                    alt = "" if math.isnan(p["t_a2"]) else f" (I_c = 1e-4: {p['t_a2']:.4g})"
+                    ax[0].annotate(f"seed {p['seed']}: t_a = {p['t_a']:.4g} sqrt(m/kn){alt}, "
+                                   f"g = {p['strain_a']:.3g}", (p["t_a"], p["strain_a"]),
                                    xytext=(-12, -28), textcoords="offset points", ha="right", fontsize=8)
     ax[0].set_xscale("log")
     ax[0].set_yscale("log")

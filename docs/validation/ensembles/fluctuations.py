@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
-"""The fluctuations of the two ensembles in their steady windows: the fixed cell's pressure
-(p / p_ext: mean, median, their ratio beside the exp(var(ln p) / 2) of a log-normal
-distribution, standard deviation, skewness; mu_1 as the ratio of the means of -sigma_xy and p and
-as that of their medians) and the stress-controlled cell's shear
-rate and volume fraction (docs/validation.md, "Ensemble equivalence at N = 2000, 4000 and 10000").
+"""The fluctuations of the two ensembles in their steady windows (docs/validation.md, "The fixed
+cell's pressure distribution near yield"): the fixed cell's pressure (p / p_ext: mean, median,
+their ratio beside the exp(var(ln p) / 2) of a log-normal distribution, standard deviation,
+skewness; mu_1 as the ratio of the means of -sigma_xy and p and as that of their medians) and
+the stress-controlled cell's shear rate and volume fraction.
 
   python3 docs/validation/ensembles/fluctuations.py DIR [DIR ...] [--mu_s X] [--md F] [--png F]
 
 Each DIR is a gdem-run output folder (summary.json and thermo.csv) or a study folder (its
-points/*/run); --mu_s keeps the runs of that friction. The samples are the production samples from the summary's steady_start_step on.
-Each statistic's error is the standard error over eight consecutive blocks of the window.
+points/*/run); --mu_s keeps the runs of that friction. The samples are the production samples
+from the summary's steady_start_step on. Each statistic's error is the standard error over
+eight consecutive blocks of the window. The figure's right panel is logarithmic: values at or
+below zero are left out of it (the tables hold them).
 """
 import csv
 import glob
@@ -25,16 +27,19 @@ def runs(d):
     """The gdem-run output folders under d."""
     if os.path.isfile(os.path.join(d, "summary.json")):
         return [d]
-    found = sorted(os.path.dirname(f) for f in glob.glob(os.path.join(d, "points", "*", "run", "summary.json")))
+    found = glob.glob(os.path.join(d, "points", "*", "run", "summary.json"))
     if not found:
         sys.exit(f"{d}: neither a gdem-run output folder nor a study folder with finished points")
-    return found
+    return sorted(os.path.dirname(f) for f in found)
+
+
+def parameters(d):
+    return json.load(open(os.path.join(d, "summary.json")))["parameters"]
 
 
 def window(d):
-    """(parameters, {column: [values]}) of the steady window of one run."""
-    s = json.load(open(os.path.join(d, "summary.json")))
-    start = s["steady_start_step"]
+    """{column: [values]} of the steady window of one run."""
+    start = json.load(open(os.path.join(d, "summary.json")))["steady_start_step"]
     keep = ("p", "sigma_xy", "phi", "gamma_dot")
     cols = {k: [] for k in keep}
     with open(os.path.join(d, "thermo.csv")) as f:
@@ -46,7 +51,7 @@ def window(d):
                 continue
             for k in keep:
                 cols[k].append(float(row[ix[k]]))
-    return s["parameters"], cols
+    return cols
 
 
 def mean(x):
@@ -76,15 +81,18 @@ def blocked(f, x):
     return f(x), sd(vals) / math.sqrt(BLOCKS - 1)
 
 
-def rel(x):
-    m = mean(x)
-    return [v / m for v in x]
+def lognormal_tail(x):
+    return math.exp(sd([math.log(v) for v in x]) ** 2 / 2) - 1
 
 
-def stats(d):
-    par, c = window(d)
+def ratio_of(f):
+    """mu_1 from (p, -sigma_xy) pairs as f(-sigma_xy) / f(p)."""
+    return lambda pairs: f([t for _, t in pairs]) / f([q for q, _ in pairs])
+
+
+def stats(d, par):
+    c = window(d)
     row = {
-        "run": d,
         "N": int(par["system.particles"]),
         "seed": int(par["system.seed"]),
         "mu_s": float(par["contact.friction"]),
@@ -95,24 +103,19 @@ def stats(d):
         sys.exit(f"{d}: {len(c['p'])} samples in the steady window, too few")
     if row["ensemble"] == "constant_volume":
         p = [v / float(par["ensemble.pressure"]) for v in c["p"]]
-        row["series"] = p
-        row["p_mean"] = blocked(mean, p)
-        row["p_median"] = blocked(median, p)
-        row["p_tail"] = blocked(lambda x: mean(x) / median(x) - 1, p)
-        row["p_lognormal"] = blocked(lambda x: math.exp(sd([math.log(v) for v in x]) ** 2 / 2) - 1, p)
+        if min(p) <= 0:
+            sys.exit(f"{d}: a sample with p <= 0 in the steady window")
         pairs = list(zip(c["p"], [-v for v in c["sigma_xy"]]))
-        row["mu_means"] = blocked(lambda x: mean([t for _, t in x]) / mean([q for q, _ in x]), pairs)
-        row["mu_medians"] = blocked(lambda x: median([t for _, t in x]) / median([q for q, _ in x]), pairs)
-        row["p_sd"] = blocked(sd, p)
-        row["p_skew"] = blocked(skew, p)
+        row.update(series=p, phi=float(par["ensemble.volume_fraction"]), p_mean=blocked(mean, p),
+                   p_median=blocked(median, p), p_tail=blocked(lambda x: mean(x) / median(x) - 1, p),
+                   p_lognormal=blocked(lognormal_tail, p), p_sd=blocked(sd, p), p_skew=blocked(skew, p),
+                   mu_means=blocked(ratio_of(mean), pairs), mu_medians=blocked(ratio_of(median), pairs))
     else:
-        row["tau"] = float(par["ensemble.shear_stress_ratio"])
-        rate = rel(c["gamma_dot"])
-        row["series"] = rate
-        row["rate_sd"] = blocked(sd, rate)
-        row["rate_skew"] = blocked(skew, rate)
-        row["phi_sd"] = blocked(sd, c["phi"])
-        row["rate_tail"] = blocked(lambda x: mean(x) / median(x) - 1, rate)
+        m = mean(c["gamma_dot"])
+        rate = [v / m for v in c["gamma_dot"]]
+        row.update(series=rate, tau=float(par["ensemble.shear_stress_ratio"]), rate_sd=blocked(sd, rate),
+                   rate_skew=blocked(skew, rate), phi_sd=blocked(sd, c["phi"]),
+                   rate_tail=blocked(lambda x: mean(x) / median(x) - 1, rate))
     return row
 
 
@@ -125,28 +128,21 @@ def table(rows):
     cs = [r for r in rows if r["ensemble"] != "constant_volume"]
     out = []
     if cv:
-        out += [
-            "| mu_s | N | seed | samples | p / p_ext mean | median | mean / median - 1 | exp(var ln p / 2) - 1 "
-            "| sd | skewness | mu_1 of means | mu_1 of medians |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-        ]
-        out += [
-            f"| {r['mu_s']:g} | {r['N']} | {r['seed']} | {r['samples']} | {fmt(r['p_mean'])} | {fmt(r['p_median'])} | "
-            f"{fmt(r['p_tail'])} | {fmt(r['p_lognormal'])} | {fmt(r['p_sd'])} | {fmt(r['p_skew'], 2)} | "
-            f"{fmt(r['mu_means'], 4)} | {fmt(r['mu_medians'], 4)} |"
-            for r in cv
-        ]
+        out += ["| mu_s | N | seed | phi | samples | p / p_ext mean | median | mean / median - 1 "
+                "| exp(var ln p / 2) - 1 | sd | skewness | mu_1 of means | mu_1 of medians |",
+                "| --- " * 13 + "|"]
+        out += [f"| {r['mu_s']:g} | {r['N']} | {r['seed']} | {r['phi']:.5f} | {r['samples']} | "
+                f"{fmt(r['p_mean'])} | {fmt(r['p_median'])} | {fmt(r['p_tail'])} | {fmt(r['p_lognormal'])} | "
+                f"{fmt(r['p_sd'])} | {fmt(r['p_skew'], 2)} | {fmt(r['mu_means'], 4)} | {fmt(r['mu_medians'], 4)} |"
+                for r in cv]
     if cs:
         out += [""] if cv else []
-        out += [
-            "| mu_s | tau/p | N | seed | samples | gamma_dot sd / mean | mean / median - 1 | skewness | phi sd |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-        ]
-        out += [
-            f"| {r['mu_s']:g} | {r['tau']:g} | {r['N']} | {r['seed']} | {r['samples']} | {fmt(r['rate_sd'])} | "
-            f"{fmt(r['rate_tail'])} | {fmt(r['rate_skew'], 2)} | {fmt(r['phi_sd'], 5)} |"
-            for r in cs
-        ]
+        out += ["| mu_s | tau/p | N | seed | samples | gamma_dot sd / mean | mean / median - 1 | skewness "
+                "| phi sd |",
+                "| --- " * 9 + "|"]
+        out += [f"| {r['mu_s']:g} | {r['tau']:g} | {r['N']} | {r['seed']} | {r['samples']} | {fmt(r['rate_sd'])} | "
+                f"{fmt(r['rate_tail'])} | {fmt(r['rate_skew'], 2)} | {fmt(r['phi_sd'], 5)} |"
+                for r in cs]
     return "\n".join(out) + "\n"
 
 
@@ -159,15 +155,15 @@ def plot(rows, png):
     fig, ax = plt.subplots(1, 3, figsize=(14, 4.2), constrained_layout=True)
     sizes = sorted({r["N"] for r in rows})
     colour = {n: f"C{i}" for i, n in enumerate(sizes)}
-    for k, ens, xlabel in ((0, "constant_volume", "p / p_ext, fixed cell"),
-                           (1, "constant_stress", "gamma_dot / mean, stress-controlled cell")):
+    panels = ((0, True, "p / p_ext, fixed cell", (0, 3)),
+              (1, False, "gamma_dot / mean, stress-controlled cell", (0.4, 1.6)))
+    for k, fixed, xlabel, span in panels:
         for n in sizes:
-            sel = [r for r in rows if r["N"] == n and (r["ensemble"] == "constant_volume") == (ens == "constant_volume")]
-            if not sel:
-                continue
-            x = [v for r in sel for v in r["series"]]
-            ax[k].hist(x, bins=80, range=(0, 3) if k == 0 else (0.4, 1.6), density=True, histtype="step",
-                       color=colour[n], label=f"N = {n} ({len(sel)} run{'s' if len(sel) > 1 else ''})")
+            sel = [r for r in rows if r["N"] == n and (r["ensemble"] == "constant_volume") == fixed]
+            if sel:
+                ax[k].hist([v for r in sel for v in r["series"]], bins=80, range=span, density=True,
+                           histtype="step", color=colour[n],
+                           label=f"N = {n} ({len(sel)} run{'s' if len(sel) > 1 else ''})")
         ax[k].axvline(1, color="grey", lw=0.8, ls=":")
         ax[k].set_xlabel(xlabel)
         ax[k].set_ylabel("probability density")
@@ -176,30 +172,27 @@ def plot(rows, png):
                                ("p_skew", "s", "skewness of p (fixed cell)"),
                                ("p_tail", "^", "mean / median - 1 of p (fixed cell)"),
                                ("rate_sd", "D", "sd of gamma_dot / mean (stress-controlled)")):
-        sel = [r for r in rows if key in r]
-        if not sel:
-            continue
-        ax[2].errorbar([r["N"] * (1 + 0.02 * (r["seed"] - 1)) for r in sel], [r[key][0] for r in sel],
-                       yerr=[r[key][1] for r in sel], fmt=marker, ms=4, capsize=2, label=label)
-    ref = [r for r in rows if "p_sd" in r and r["N"] == sizes[0]]
-    if ref and len(sizes) > 1:
-        s0 = mean([r["p_sd"][0] for r in ref])
-        ax[2].plot(sizes, [s0 * math.sqrt(sizes[0] / n) for n in sizes], "k--", lw=0.8,
-                   label="sd of p at the smallest N times (N0 / N)^(1/2)")
-    ref = [r for r in rows if "p_tail" in r and r["N"] == sizes[0]]
-    if ref and len(sizes) > 1:
-        t0 = mean([r["p_tail"][0] for r in ref])
-        ax[2].plot(sizes, [t0 * sizes[0] / n for n in sizes], "k:", lw=0.8,
-                   label="mean / median - 1 at the smallest N times N0 / N")
+        sel = [r for r in rows if key in r and r[key][0] > 0]
+        if sel:
+            ax[2].errorbar([r["N"] * (1 + 0.02 * (r["seed"] - 1)) for r in sel], [r[key][0] for r in sel],
+                           yerr=[r[key][1] for r in sel], fmt=marker, ms=4, capsize=2, label=label)
+    if len(sizes) > 1:
+        for key, style, label, power in (("p_sd", "k--", "sd of p at the smallest N times (N0 / N)^(1/2)", 0.5),
+                                         ("p_tail", "k:", "mean / median - 1 at the smallest N times N0 / N", 1)):
+            ref = [r[key][0] for r in rows if key in r and r["N"] == sizes[0]]
+            if ref:
+                ax[2].plot(sizes, [mean(ref) * (sizes[0] / n) ** power for n in sizes], style, lw=0.8, label=label)
     ax[2].set_xscale("log")
     ax[2].set_yscale("log")
     ax[2].set_xticks(sizes, [str(n) for n in sizes])
     ax[2].minorticks_off()
     ax[2].set_xlabel("N")
-    frictions = ", ".join(f"{m:g}" for m in sorted({r["mu_s"] for r in rows}))
-    fig.suptitle(f"steady-state fluctuations, mu_s = {frictions}: each ensemble's histogram pooled over its runs at each N")
+    ax[2].set_ylabel("width and tail (positive values)")
     ax[2].set_ylim(3e-4, 4)
     ax[2].legend(fontsize=7, loc="lower left")
+    frictions = ", ".join(f"{m:g}" for m in sorted({r["mu_s"] for r in rows}))
+    fig.suptitle(f"steady-state fluctuations, mu_s = {frictions}: "
+                 "each ensemble's histogram pooled over its runs at each N")
     fig.savefig(png, dpi=130)
 
 
@@ -220,22 +213,23 @@ def main(args):
             i += 1
     if not dirs:
         sys.exit(__doc__)
-    md, png = opt["--md"], opt["--png"]
-    rows = sorted((stats(r) for d in dirs for r in runs(d)), key=lambda r: (r["ensemble"], r["mu_s"], r["N"], r["seed"]))
-    if opt["--mu_s"] is not None:
-        try:
-            rows = [r for r in rows if abs(r["mu_s"] - float(opt["--mu_s"])) < 1e-12]
-        except ValueError:
-            sys.exit(f"--mu_s {opt['--mu_s']}: not a number")
-    if not rows:
+    try:
+        mu_s = None if opt["--mu_s"] is None else float(opt["--mu_s"])
+    except ValueError:
+        sys.exit(f"--mu_s {opt['--mu_s']}: not a number")
+    chosen = [(r, par) for d in dirs for r in runs(d) for par in [parameters(r)]
+              if mu_s is None or abs(float(par["contact.friction"]) - mu_s) < 1e-12]
+    if not chosen:
         sys.exit("no runs of that friction")
+    rows = sorted((stats(r, par) for r, par in chosen),
+                  key=lambda r: (r["ensemble"], r["mu_s"], r["N"], r.get("phi", 0), r["seed"]))
     t = table(rows)
-    if md:
-        with open(md, "w") as f:
+    if opt["--md"]:
+        with open(opt["--md"], "w") as f:
             f.write(t)
     print(t, end="")
-    if png:
-        plot(rows, png)
+    if opt["--png"]:
+        plot(rows, opt["--png"])
 
 
 if __name__ == "__main__":

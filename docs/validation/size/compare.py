@@ -23,13 +23,16 @@ KEYS = (("I", "I", 4), ("phi", "phi", 4), ("mu1", "mu_1", 4), ("Z", "Z", 3),
         ("N1_over_tau", "N1/tau", 3), ("N0_over_tau", "N0/tau", 3))
 
 
-def key(s):
-    prm = s["parameters"]
-    return float(prm["contact.friction"]), float(prm["ensemble.shear_stress_ratio"])
-
-
 # Tangential contact parameters named in a row when they differ from the paper's.
-TANGENTIAL = (("contact.kt_over_kn", "kt/kn", 1.0), ("contact.gamma_t_over_gamma_n", "gamma_t/gamma_n", 0.5))
+TANGENTIAL = (("contact.kt_over_kn", "kt/kn", 1.0),
+              ("contact.gamma_t_over_gamma_n", "gamma_t/gamma_n", 0.5))
+
+
+def key(s):
+    """(mu_s, tau/p, the tangential parameters): variants of one point are not pooled."""
+    prm = s["parameters"]
+    return (float(prm["contact.friction"]), float(prm["ensemble.shear_stress_ratio"]),
+            *(float(prm.get(k, paper)) for k, _, paper in TANGENTIAL))
 
 
 def label(xs):
@@ -37,7 +40,8 @@ def label(xs):
     prm = xs[0]["parameters"]
     other = [f", {name} = {float(prm[k]):.4g}" for k, name, paper in TANGENTIAL
              if k in prm and float(prm[k]) != paper]
-    return f"{prm['system.particles']}" + ("" if len(xs) == 1 else f" ({len(xs)} seeds)") + "".join(other)
+    seeds = "" if len(xs) == 1 else f" ({len(xs)} seeds)"
+    return f"{prm['system.particles']}{seeds}" + "".join(other)
 
 
 def main(big, small_root):
@@ -46,8 +50,8 @@ def main(big, small_root):
         if d.startswith("mu") and os.path.isdir(os.path.join(small_root, d)):
             for s in summaries(os.path.join(small_root, d)).values():
                 if s.get("flowing"):
-                    small.setdefault(key(s), []).append(s)
-    head = ["mu_s", "tau/p", "N"] + [label for _, label, _ in KEYS] + ["certified"]
+                    small.setdefault(key(s)[:2], []).append(s)
+    head = ["mu_s", "tau/p", "N"] + [name for _, name, _ in KEYS] + ["certified"]
     print("| " + " | ".join(head) + " |")
     print("| --- " * len(head) + "|")
     bigs = {}
@@ -55,9 +59,9 @@ def main(big, small_root):
         if s.get("flowing"):
             bigs.setdefault(key(s), []).append(s)
     for k in sorted(bigs):
-        if k not in small:
+        if k[:2] not in small:
             continue
-        ss, bs = small[k], bigs[k]
+        ss, bs = small[k[:2]], bigs[k]
         rows = [[f"{k[0]:g}", f"{k[1]:g}", label(ss)], [f"{k[0]:g}", f"{k[1]:g}", label(bs)]]
         for q, _, d in KEYS:
             a = pool_values([value(x, q) for x in ss])
