@@ -285,12 +285,14 @@ TEST_CASE("window_velocity_gradient: a wandering F_yz does not tilt the mean L")
   // The end-to-end log, which the mean replaces, tilts L_xz by ~ L_xy * (mean drift of F_yz).
   const m3 ends = m3(m3(all.back().f * all.front().f.inverse()).log()) / all.back().time;
   CHECK(std::abs(ends(0, 2)) > 1e-2 * rate);
-  // The summary's form, from the interval logs computed once, is the same sum bit for bit.
-  const auto logs = gdem::run::detail::interval_logs(all);
-  CHECK((gdem::run::detail::velocity_gradient_of(all, logs, 0, all.size()) == l));
+  // The summary's form, a block's share of the window's interval logs, is the same sum bit for bit.
+  using gdem::run::mean_velocity_gradient;
+  const auto logs = gdem::run::interval_logs(all.begin(), all.end());
+  CHECK((mean_velocity_gradient(all.begin(), all.end(), logs.begin()) == l));
   const m3 block = gdem::run::window_velocity_gradient(all.begin() + 1000, all.begin() + 2500);
-  CHECK((gdem::run::detail::velocity_gradient_of(all, logs, 1000, 2500) == block));
-  CHECK((gdem::run::detail::velocity_gradient_of(all, logs, 7, 8) == m3::Zero()));
+  CHECK((mean_velocity_gradient(all.begin() + 1000, all.begin() + 2500, logs.begin() + 1000) ==
+         block));
+  CHECK((mean_velocity_gradient(all.begin() + 7, all.begin() + 8, logs.begin() + 7) == m3::Zero()));
 }
 
 TEST_CASE("current_frame_shear: the slope is L_xy at large strain, where F_xy's is not") {

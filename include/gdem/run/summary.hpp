@@ -45,18 +45,35 @@ struct summary_options {
   steady_signals watch = stress_controlled_signals; ///< the ensemble's free series
 };
 
+/// Each sample interval's log(F_{i+1} F_i^-1) over [first, last): computed once, the summary
+/// averages them over the window and over each of its sub-blocks.
+template <class It>
+inline std::vector<mat3<double>> interval_logs(It first, It last) {
+  std::vector<mat3<double>> logs;
+  for (It i = first; i != last && i + 1 != last; ++i)
+    logs.emplace_back(mat3<double>((i + 1)->f * i->f.inverse()).log());
+  return logs;
+}
+
+/// The mean L over the samples [first, last) from their interval logs, the first at `log`.
+template <class It, class LogIt>
+inline mat3<double> mean_velocity_gradient(It first, It last, LogIt log) {
+  mat3<double> sum = mat3<double>::Zero();
+  if (last - first < 2)
+    return sum;
+  for (It i = first; i + 1 != last; ++i, ++log)
+    sum += *log;
+  const double dt = (last - 1)->time - first->time;
+  return dt > 0 ? mat3<double>(sum / dt) : mat3<double>::Zero();
+}
+
 /// The mean L over the samples [first, last): the time average of each interval's
 /// log(F_{i+1} F_i^-1). Unlike log(F_last F_first^-1), it is not tilted by slow drifts of F's
 /// other shears (F_yz wandering by 0.1 over 700 units of F_xy adds ~0.05 L_xy to L_xz).
 template <class It>
 inline mat3<double> window_velocity_gradient(It first, It last) {
-  mat3<double> sum = mat3<double>::Zero();
-  if (last - first < 2)
-    return sum;
-  for (It i = first; i + 1 != last; ++i)
-    sum += mat3<double>(mat3<double>((i + 1)->f * i->f.inverse()).log());
-  const double dt = (last - 1)->time - first->time;
-  return dt > 0 ? mat3<double>(sum / dt) : mat3<double>::Zero();
+  const auto logs = interval_logs(first, last);
+  return mean_velocity_gradient(first, last, logs.begin());
 }
 
 /// The shear strain accumulated in the current configuration: g_0 = 0, g_{i+1} = g_i +
@@ -155,28 +172,6 @@ mat3<double> mean_of(It first, It last, F get) {
   return mat3<double>(m / double(std::max<std::size_t>(n, 1)));
 }
 
-/// Each sample interval's log(F_{i+1} F_i^-1) over w, computed once for the window and its blocks.
-inline std::vector<mat3<double>> interval_logs(const std::vector<thermo_sample>& w) {
-  std::vector<mat3<double>> logs;
-  logs.reserve(w.size());
-  for (std::size_t i = 0; i + 1 < w.size(); ++i)
-    logs.emplace_back(mat3<double>(w[i + 1].f * w[i].f.inverse()).log());
-  return logs;
-}
-
-/// window_velocity_gradient of the samples [i0, i1) of w, from w's interval_logs.
-inline mat3<double> velocity_gradient_of(const std::vector<thermo_sample>& w,
-                                         const std::vector<mat3<double>>& logs, std::size_t i0,
-                                         std::size_t i1) {
-  mat3<double> sum = mat3<double>::Zero();
-  if (i1 < i0 + 2)
-    return sum;
-  for (std::size_t i = i0; i + 1 != i1; ++i)
-    sum += logs[i];
-  const double dt = w[i1 - 1].time - w[i0].time;
-  return dt > 0 ? mat3<double>(sum / dt) : mat3<double>::Zero();
-}
-
 /// The `nb` contiguous sub-blocks of the window that compute_rheology accepts: the rheology of
 /// each and theta_c [degrees] of its mean fabric against its D.
 struct sub_block_stats {
@@ -194,7 +189,7 @@ inline sub_block_stats sub_block_rheology(const std::vector<thermo_sample>& w,
     const auto a1 = w.begin() + static_cast<long>(i1);
     const mat3<double> sb = mean_of(a0, a1, [](const thermo_sample& s) { return s.sigma; });
     const mat3<double> fb = mean_of(a0, a1, [](const thermo_sample& s) { return s.fabric; });
-    const mat3<double> lb = velocity_gradient_of(w, logs, i0, i1);
+    const mat3<double> lb = mean_velocity_gradient(a0, a1, logs.begin() + static_cast<long>(i0));
     try {
       const rheology<double> rb = compute_rheology(sb, lb, ro);
       const double theta = to_degrees(misalignment_angle<double>(fb, rb.strain_rate));
@@ -290,8 +285,8 @@ inline io::json summarise(const std::vector<thermo_sample>& all, const io::json&
   const auto fabric_of = [](const thermo_sample& s) { return s.fabric; };
   const mat3<double> sig = detail::mean_of(w.begin(), w.end(), sigma_of);
   const mat3<double> fab = detail::mean_of(w.begin(), w.end(), fabric_of);
-  const auto logs = detail::interval_logs(w);
-  const mat3<double> l = detail::velocity_gradient_of(w, logs, 0, w.size());
+  const auto logs = interval_logs(w.begin(), w.end());
+  const mat3<double> l = mean_velocity_gradient(w.begin(), w.end(), logs.begin());
   const double strain = std::abs(w.back().f(0, 1) - w.front().f(0, 1));
   const auto r = compute_rheology(sig, l, ro);
   const bool flowing = r.flowing && strain > o.min_strain;
