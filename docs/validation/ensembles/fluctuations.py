@@ -20,6 +20,8 @@ import math
 import os
 import sys
 
+import numpy as np
+
 BLOCKS = 8
 
 
@@ -54,24 +56,12 @@ def window(d):
     return cols
 
 
-def mean(x):
-    return sum(x) / len(x)
-
-
-def sd(x):
-    m = mean(x)
-    return math.sqrt(sum((v - m) ** 2 for v in x) / len(x))
+mean, sd, median = np.mean, np.std, np.median  # sd: the population standard deviation
 
 
 def skew(x):
-    m, s = mean(x), sd(x)
-    return sum((v - m) ** 3 for v in x) / len(x) / s**3 if s > 0 else 0.0
-
-
-def median(x):
-    y = sorted(x)
-    n = len(y)
-    return y[n // 2] if n % 2 else 0.5 * (y[n // 2 - 1] + y[n // 2])
+    s = sd(x)
+    return float(np.mean((np.asarray(x) - mean(x)) ** 3) / s**3) if s > 0 else 0.0
 
 
 def blocked(f, x):
@@ -82,12 +72,12 @@ def blocked(f, x):
 
 
 def lognormal_tail(x):
-    return math.exp(sd([math.log(v) for v in x]) ** 2 / 2) - 1
+    return math.exp(sd(np.log(x)) ** 2 / 2) - 1
 
 
 def ratio_of(f):
     """mu_1 from (p, -sigma_xy) pairs as f(-sigma_xy) / f(p)."""
-    return lambda pairs: f([t for _, t in pairs]) / f([q for q, _ in pairs])
+    return lambda pairs: f(pairs[:, 1]) / f(pairs[:, 0])
 
 
 def stats(d, par):
@@ -102,17 +92,16 @@ def stats(d, par):
     if len(c["p"]) < 4 * BLOCKS:
         sys.exit(f"{d}: {len(c['p'])} samples in the steady window, too few")
     if row["ensemble"] == "constant_volume":
-        p = [v / float(par["ensemble.pressure"]) for v in c["p"]]
-        if min(p) <= 0:
+        p = np.asarray(c["p"]) / float(par["ensemble.pressure"])
+        if p.min() <= 0:
             sys.exit(f"{d}: a sample with p <= 0 in the steady window")
-        pairs = list(zip(c["p"], [-v for v in c["sigma_xy"]]))
+        pairs = np.column_stack([c["p"], -np.asarray(c["sigma_xy"])])
         row.update(series=p, phi=float(par["ensemble.volume_fraction"]), p_mean=blocked(mean, p),
                    p_median=blocked(median, p), p_tail=blocked(lambda x: mean(x) / median(x) - 1, p),
                    p_lognormal=blocked(lognormal_tail, p), p_sd=blocked(sd, p), p_skew=blocked(skew, p),
                    mu_means=blocked(ratio_of(mean), pairs), mu_medians=blocked(ratio_of(median), pairs))
     else:
-        m = mean(c["gamma_dot"])
-        rate = [v / m for v in c["gamma_dot"]]
+        rate = np.asarray(c["gamma_dot"]) / mean(c["gamma_dot"])
         row.update(series=rate, tau=float(par["ensemble.shear_stress_ratio"]), rate_sd=blocked(sd, rate),
                    rate_skew=blocked(skew, rate), phi_sd=blocked(sd, c["phi"]),
                    rate_tail=blocked(lambda x: mean(x) / median(x) - 1, rate))
@@ -161,7 +150,7 @@ def plot(rows, png):
         for n in sizes:
             sel = [r for r in rows if r["N"] == n and (r["ensemble"] == "constant_volume") == fixed]
             if sel:
-                ax[k].hist([v for r in sel for v in r["series"]], bins=80, range=span, density=True,
+                ax[k].hist(np.concatenate([r["series"] for r in sel]), bins=80, range=span, density=True,
                            histtype="step", color=colour[n],
                            label=f"N = {n} ({len(sel)} run{'s' if len(sel) > 1 else ''})")
         ax[k].axvline(1, color="grey", lw=0.8, ls=":")
