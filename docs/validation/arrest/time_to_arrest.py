@@ -155,7 +155,6 @@ def figure(pts, path, since):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.lines import Line2D
 
     if len({p["tau_over_p"] for p in pts}) == 1:  # one tau/p: the traces alone, t_a written on
         fig, a0 = plt.subplots(figsize=(7.5, 5.5))
@@ -196,13 +195,15 @@ def figure(pts, path, since):
                  f"{', '.join(map(str, sorted({p['seed'] for p in pts})))}; "
                  f"I_W: window W = {W:g} sqrt(m/kn)", fontsize=10)
     if len(ax) > 1:
-        panels(ax, pts, mus, colours, Line2D)
+        panels(ax, pts, mus, colours)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
 
-def panels(ax, pts, mus, colours, Line2D):
+def panels(ax, pts, mus, colours):
     """(b)-(d) per tau/p: the seeds (small) and their mean ± half their difference."""
+    from matplotlib.lines import Line2D
+
     for mu in mus:
         c = colours.get(mu, "k")
         mine = [p for p in pts if p["mu_s"] == mu]
